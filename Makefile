@@ -1,0 +1,34 @@
+# The bench's entry points. `make install` creates .venv and installs the project with [dev].
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PYTEST := $(PY) -m pytest
+FUZZ_SECONDS ?= 300
+
+.PHONY: install test hil-test fuzz bench lint clean
+
+install: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $@
+
+test: install
+	HYPOTHESIS_PROFILE=$${HYPOTHESIS_PROFILE:-ci} $(PYTEST) -q -m "not hil" tests/unit tests/property
+	$(MAKE) hil-test
+
+hil-test: install
+	HYPOTHESIS_PROFILE=$${HYPOTHESIS_PROFILE:-ci} $(PYTEST) -q -m hil tests/acceptance
+
+fuzz: install
+	HYPOTHESIS_PROFILE=fuzz FUZZ_SECONDS=$(FUZZ_SECONDS) $(PYTEST) -q tests/property -p no:cacheprovider
+
+bench: install
+	$(PY) -m pytest -q -s tests/bench
+
+lint: install
+	$(PY) -m ruff check plc_emulator hil tests
+
+clean:
+	rm -rf build .pytest_cache .hypothesis

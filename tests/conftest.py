@@ -1,0 +1,44 @@
+"""Shared test configuration: hypothesis profiles and the telemetry location."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+REPO = Path(__file__).resolve().parent.parent
+
+# dev: quick local runs; ci: bounded and deterministic; fuzz: long runs for `make fuzz`.
+settings.register_profile("dev", max_examples=50, deadline=None)
+settings.register_profile(
+    "ci", max_examples=200, deadline=None, derandomize=True, print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile(
+    "fuzz", max_examples=int(os.environ.get("FUZZ_EXAMPLES", "200000")), deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+
+
+def telemetry_dir() -> Path:
+    """Where the real recorded laps live: $HIL_TELEMETRY_DIR or ../shared/telemetry."""
+    env = os.environ.get("HIL_TELEMETRY_DIR")
+    return Path(env) if env else REPO.parent / "shared" / "telemetry"
+
+
+@pytest.fixture
+def dr2_npz() -> Path:
+    """The DiRT Rally 2.0 lap capture, or a skip saying where to put it."""
+    path = telemetry_dir() / "dr2_noorinbee" / "raw" / "dr2_r5turbo_noorinbee_final.npz"
+    if not path.exists():
+        pytest.skip(f"real telemetry not found at {path}; put the shared telemetry there "
+                    "or set HIL_TELEMETRY_DIR")
+    return path
+
+
+@pytest.fixture
+def repo() -> Path:
+    """The project root."""
+    return REPO
