@@ -1,15 +1,31 @@
-"""The `hil` command: dispatches to the subcommands of the bench."""
+"""The `hil` command: the bench's subcommands, each registered by the module that owns it."""
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
+
+#: modules that define ``register(subparsers)``; each adds its own subcommands
+COMMAND_MODULES = [
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The `hil` argument parser with every registered subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="hil",
+        description="Hardware-in-the-loop bench for a 3-DOF pneumatic motion platform. "
+        "Exit codes: 0 PASS, 1 FAIL, 2 bad input.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
+    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the `hil` command line; returns the process exit code (0 PASS, 1 FAIL, 2 bad input)."""
-    parser = argparse.ArgumentParser(prog="hil", description=__doc__)
-    parser.add_subparsers(dest="command", required=True)
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     return int(args.func(args) or 0)
 
 
