@@ -1,0 +1,29 @@
+"""Error types of the cueing sender: each names where the bad input is."""
+from __future__ import annotations
+
+
+class CueingError(Exception):
+    """Base class: a clear one-line message for the user, no traceback needed."""
+
+
+class TelemetryError(CueingError):
+    """Bad telemetry input; the message names file, line and column/key."""
+
+    def __init__(self, path, message: str, line: int | None = None, column: str | None = None):
+        where = str(path)
+        if line is not None:
+            where += f":{line}"
+        if column is not None:
+            where += f": column {column!r}"
+        super().__init__(f"{where}: {message}")
+
+
+class ConfigError(CueingError):
+    """Bad cueing configuration; the message names file and key and the allowed range."""
+
+    def __init__(self, path, key: str, message: str):
+        super().__init__(f"{path}: key {key!r}: {message}")
+
+
+class KinematicsError(CueingError):
+    """A pose outside the workspace or a forward-kinematics solve that did not converge."""

@@ -1,0 +1,101 @@
+"""The X-Sim USO frame (REFERENCE section 4) from fixtures/protocol/uso_frame.yaml: encode and decode."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from hil.cueing.errors import ConfigError
+
+DEFAULT_LAYOUT = Path(__file__).resolve().parents[2] / "fixtures" / "protocol" / "uso_frame.yaml"
+
+
+@dataclass(frozen=True)
+class Field:
+    """A 16-bit field of the template: name, signedness, byte offset in the datagram."""
+
+    name: str
+    signed: bool
+    offset: int
+
+
+class FrameLayout:
+    """A USO template: literal bytes and 16-bit integer fields, in order."""
+
+    def __init__(self, parts: list, byte_order: str = "big", udp_port: int = 1024, source="<layout>"):
+        if byte_order not in ("big", "little"):
+            raise ConfigError(source, "byte_order", f"must be 'big' or 'little', got {byte_order!r}")
+        self.byte_order = byte_order
+        self.udp_port = int(udp_port)
+        self.fields: dict[str, Field] = {}
+        self._chunks: list = []   # bytes or Field
+        off = 0
+        for k, part in enumerate(parts):
+            if not isinstance(part, dict) or len({"literal", "field"} & set(part)) != 1:
+                raise ConfigError(source, f"template[{k}]",
+                                  "must be {literal: ...} or {field: ..., signed: ...}")
+            if "literal" in part:
+                lit = str(part["literal"]).encode("latin-1")
+                self._chunks.append(lit)
+                off += len(lit)
+            else:
+                f = Field(str(part["field"]), bool(part.get("signed", False)), off)
+                if f.name in self.fields:
+                    raise ConfigError(source, f"template[{k}].field", f"duplicate field {f.name!r}")
+                self.fields[f.name] = f
+                self._chunks.append(f)
+                off += 2
+        self.size = off
+
+    def field_range(self, name: str) -> tuple[int, int]:
+        """Inclusive integer range of a field."""
+        return (-32768, 32767) if self.fields[name].signed else (0, 65535)
+
+    def encode(self, values: dict) -> bytes:
+        """Encode integer field values (every field required, in range) into datagram bytes."""
+        out = bytearray()
+        for c in self._chunks:
+            if isinstance(c, bytes):
+                out += c
+                continue
+            v = values[c.name]
+            if isinstance(v, float) or not isinstance(v, int):
+                if not float(v).is_integer():
+                    raise ValueError(f"field {c.name!r}: not an integer: {v!r}")
+                v = int(v)
+            lo, hi = self.field_range(c.name)
+            if not lo <= v <= hi:
+                raise ValueError(f"field {c.name!r}: {v} outside {lo}..{hi}")
+            out += v.to_bytes(2, self.byte_order, signed=c.signed)
+        return bytes(out)
+
+    def decode(self, data: bytes) -> dict[str, int]:
+        """Decode datagram bytes into field values; ValueError if length or literals differ."""
+        if len(data) != self.size:
+            raise ValueError(f"frame is {len(data)} bytes, layout needs {self.size}")
+        values, off = {}, 0
+        for c in self._chunks:
+            if isinstance(c, bytes):
+                if data[off:off + len(c)] != c:
+                    raise ValueError(f"literal {c!r} expected at byte {off}")
+                off += len(c)
+            else:
+                values[c.name] = int.from_bytes(data[off:off + 2], self.byte_order, signed=c.signed)
+                off += 2
+        return values
+
+
+def load_layout(path: str | Path = DEFAULT_LAYOUT) -> FrameLayout:
+    """Load and validate a USO layout YAML (keys udp_port, byte_order, template)."""
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(path, "<file>", f"cannot read: {exc}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("template"), list):
+        raise ConfigError(path, "template", "a list of literal/field entries is required")
+    port = doc.get("udp_port", 1024)
+    if not isinstance(port, int) or not 1 <= port <= 65535:
+        raise ConfigError(path, "udp_port", f"must be an integer 1..65535, got {port!r}")
+    return FrameLayout(doc["template"], doc.get("byte_order", "big"), port, source=path)
