@@ -41,7 +41,7 @@ def actuator_channels(k: int) -> dict[str, str]:
 
 
 def bench_channels(n_actuators: int = 3, extra: Mapping[str, str] | None = None) -> dict[str, str]:
-    """The standard bench channel set (time, per-actuator, pose, PLC counters) plus ``extra`` (name -> units)."""
+    """The standard bench channels (time, per-actuator, pose, PLC counters) plus ``extra`` name -> units."""
     ch: dict[str, str] = {TIME_CHANNEL: "s"}
     for k in range(1, n_actuators + 1):
         ch.update(actuator_channels(k))
@@ -147,7 +147,7 @@ class Recorder:
         self._last_t = t
 
     def append_dict(self, values: Mapping[str, float], *, hold: bool = False) -> None:
-        """Append one row given as name -> value; with ``hold`` a missing channel repeats its last value (NaN at first)."""
+        """Append a row as name -> value; ``hold``: a missing channel repeats its last value (or NaN)."""
         if hold:
             row = self._held.copy() if self._held is not None else self.new_row()
         else:

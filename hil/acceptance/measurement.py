@@ -170,7 +170,7 @@ class TestResult:
         }
 
     def to_json(self, path: str | Path | None = None, **extra: Any) -> str:
-        """Serialise ``to_dict()`` (plus ``extra`` top-level keys) as strict JSON; write to ``path`` if given."""
+        """Serialise ``to_dict()`` and ``extra`` keys as strict JSON; write to ``path`` if given."""
         doc = self.to_dict()
         doc.update(_jsonable(extra))
         text = json.dumps(doc, indent=2, allow_nan=False)
