@@ -1,0 +1,170 @@
+"""Compile STL program objects to Python step functions that act directly on the operand image.
+
+Each STEP becomes one Python function, generated as source text and compiled once at load time,
+so a scan costs about what a hand-written Python function would. Everything that can be checked
+statically (jump targets, program numbers, function modules and their arguments) is checked
+here, so a loaded program cannot fail at run time.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from . import ast
+from .errors import StlError
+
+_CMP_PY = {"=": "==", "<>": "!=", "<": "<", "<=": "<=", ">": ">", ">=": ">="}
+
+
+@dataclass(frozen=True)
+class CompileOptions:
+    """Semantics choices where FST documentation is silent (see README, Reconstructions)."""
+
+    #: compare words as signed 16-bit integers (False: unsigned, as the arithmetic is)
+    signed_compare: bool = False
+
+
+def _bit(op) -> str:
+    if op.area == "T":
+        return f"(ctx.now_s < TEND[{op.index}])"
+    if op.area == "P":
+        return f"ACTIVE[{op.index}]"
+    return f"({op.area}[{op.index}] >> {op.bit} & 1)"
+
+
+class _Gen:
+    def __init__(self, programs: list[ast.Program], functions: dict, options: CompileOptions):
+        self.programs = {p.number: p for p in programs}
+        self.functions = functions
+        self.options = options
+        self.lines: list[str] = []
+
+    # expressions --------------------------------------------------------------------------
+    def word(self, node) -> str:
+        if isinstance(node, ast.Ref):
+            op = node.operand
+            if op.area == "V":
+                return str(op.index)
+            if op.is_bit:
+                return f"(1 if {_bit(op)} else 0)"
+            return f"{op.area}[{op.index}]"
+        if isinstance(node, ast.Swap):
+            return f"_swap({self.word(node.value)})"
+        a, b = self.word(node.left), self.word(node.right)
+        return {
+            "AND": f"({a} & {b})", "OR": f"({a} | {b})", "EXOR": f"({a} ^ {b})",
+            "+": f"(({a} + {b}) & 65535)", "-": f"(({a} - {b}) & 65535)",
+            "*": f"(({a} * {b}) & 65535)", "/": f"_div({a}, {b})",
+        }[node.op]
+
+    def cond(self, node) -> str:
+        if isinstance(node, ast.Nop):
+            return "True"
+        if isinstance(node, ast.Bit):
+            return _bit(node.operand)
+        if isinstance(node, ast.Not):
+            return f"(not {self.cond(node.term)})"
+        if isinstance(node, ast.All):
+            return "(" + " and ".join(self.cond(t) for t in node.terms) + ")"
+        if isinstance(node, ast.Any):
+            return "(" + " or ".join(self.cond(t) for t in node.terms) + ")"
+        a, b = self.word(node.left), self.word(node.right)
+        if self.options.signed_compare:
+            a, b = f"_s16({a})", f"_s16({b})"
+        return f"({a} {_CMP_PY[node.op]} {b})"
+
+    # actions ------------------------------------------------------------------------------
+    def actions(self, acts, prog: ast.Program, labels: dict, ind: str) -> None:
+        out = self.lines
+        for act in acts:
+            if isinstance(act, ast.NopAction):
+                out.append(ind + "pass")
+            elif isinstance(act, ast.SetBit):
+                op = act.operand
+                if act.value:
+                    out.append(f"{ind}{op.area}[{op.index}] |= {1 << op.bit}")
+                else:
+                    out.append(f"{ind}{op.area}[{op.index}] &= {0xFFFF ^ (1 << op.bit)}")
+            elif isinstance(act, ast.SetTimer):
+                if not act.start:
+                    out.append(f"{ind}TEND[{act.index}] = -_inf")
+                elif act.preselect_s is None:
+                    out.append(f"{ind}TEND[{act.index}] = ctx.now_s + TP[{act.index}] / 100.0")
+                else:
+                    out.append(f"{ind}TP[{act.index}] = {round(act.preselect_s * 100) & 0xFFFF}")
+                    out.append(f"{ind}TEND[{act.index}] = ctx.now_s + {act.preselect_s!r}")
+            elif isinstance(act, ast.SetProgram):
+                if act.index not in self.programs:
+                    raise StlError(f"P{act.index} is not defined in this program file", *self._where(prog))
+                out.append(f"{ind}ctx.{'start' if act.start else 'stop'}_program({act.index})")
+            elif isinstance(act, ast.Load):
+                expr = self.word(act.expr)
+                out.append(f"{ind}acc = {expr}")
+                for d in act.dests:
+                    if d.is_bit:
+                        out.append(f"{ind}if acc: {d.area}[{d.index}] |= {1 << d.bit}")
+                        out.append(f"{ind}else: {d.area}[{d.index}] &= {0xFFFF ^ (1 << d.bit)}")
+                    else:
+                        out.append(f"{ind}{d.area}[{d.index}] = acc")
+            elif isinstance(act, ast.Jump):
+                if act.target not in labels:
+                    raise StlError(f"JMP TO {act.target}: no such step in P{prog.number}",
+                                   act.pos.file, act.pos.line, act.pos.col)
+                out.append(f"{ind}STEP[{prog.number}] = {labels[act.target]}")
+                out.append(f"{ind}return")
+            elif isinstance(act, ast.Cfm):
+                fm = self.functions.get(act.number)
+                if fm is None:
+                    raise StlError(f"CFM {act.number}: no such function module "
+                                   f"(known: {sorted(self.functions)})", act.pos.file, act.pos.line, act.pos.col)
+                if len(act.args) != fm.n_args:
+                    raise StlError(f"CFM {act.number} takes {fm.n_args} WITH arguments, found {len(act.args)}",
+                                   act.pos.file, act.pos.line, act.pos.col)
+                args = ", ".join(self.word(ast.Ref(a)) for a in act.args)
+                out.append(f"{ind}CFM[{act.number}](({args}{',' if act.args else ''}))")
+
+    @staticmethod
+    def _where(prog):
+        p = prog.pos
+        return (p.file, p.line, p.col) if p else ("<program>", 0, 0)
+
+    def program(self, prog: ast.Program) -> list[str]:
+        labels: dict[str, int] = {}
+        for k, step in enumerate(prog.steps):
+            key = step.name if step.name is not None else str(k)
+            if key in labels:
+                raise StlError(f"STEP {key} defined twice in P{prog.number}",
+                               step.pos.file, step.pos.line, step.pos.col)
+            labels[key] = k
+        names = []
+        for k, step in enumerate(prog.steps):
+            name = f"p{prog.number}_s{k}"
+            names.append(name)
+            self.lines.append(f"def {name}():  # {step.pos.file}:{step.pos.line} STEP {step.name or k}")
+            last = len(step.sentences) - 1
+            if k + 1 < len(prog.steps):
+                advance = [f"STEP[{prog.number}] = {k + 1}"]
+            else:  # the last step completed without a jump: the program ends
+                advance = [f"ACTIVE[{prog.number}] = False", f"STEP[{prog.number}] = 0"]
+            for j, s in enumerate(step.sentences):
+                self.lines.append(f"    if {self.cond(s.cond)}:")
+                self.actions(s.then, prog, labels, "        ")
+                if j == last:
+                    self.lines.extend("        " + a for a in advance)
+                if s.othrw is not None:
+                    self.lines.append("    else:")
+                    self.actions(s.othrw, prog, labels, "        ")
+                    if j == last:
+                        self.lines.extend("        " + a for a in advance)
+            self.lines.append("")
+        return names
+
+
+def compile_programs(programs: list[ast.Program], namespace: dict, functions: dict,
+                     options: CompileOptions = CompileOptions()) -> tuple[dict[int, list], str]:
+    """Compile programs into step functions bound to ``namespace``; returns ({n: [step fns]}, source)."""
+    gen = _Gen(programs, functions, options)
+    names = {p.number: gen.program(p) for p in programs}
+    source = "\n".join(gen.lines)
+    code = compile(source, "<stl>", "exec")
+    exec(code, namespace)  # noqa: S102 - source generated above from validated program objects
+    return {n: [namespace[f] for f in fns] for n, fns in names.items()}, source
