@@ -1,0 +1,85 @@
+"""Measurements: inclusive limits, NaN fails, INFO never fails, report.json schema."""
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from hil.acceptance import FAIL, INFO, PASS, Measurement, TestResult, Verdict
+
+SRC = "seed Table 3-1 (position tolerance 1.0 mm)"
+
+
+@pytest.mark.parametrize(
+    ("value", "low", "high", "outcome"),
+    [
+        (-1.0, -1.0, 1.0, PASS), (1.0, -1.0, 1.0, PASS),  # limits are inclusive
+        (1.0000001, -1.0, 1.0, FAIL), (-1.0000001, -1.0, 1.0, FAIL),
+        (5.0, None, 1.0, FAIL), (-1e9, None, 1.0, PASS),
+        (0.5, 1.0, None, FAIL), (1e9, 1.0, None, PASS),
+        (math.nan, -1.0, 1.0, FAIL), (math.inf, None, None, FAIL), (0.0, None, None, PASS),
+    ],
+)
+def test_outcome_at_limits(value, low, high, outcome):
+    src = SRC if (low is not None or high is not None) else ""
+    assert Measurement("m", value, "mm", low, high, src).outcome == outcome
+
+
+def test_informational_never_fails():
+    m = Measurement("response_time", math.nan, "s", informational=True)
+    assert m.outcome == INFO and m.passed
+    r = TestResult("step", [m, Measurement("e", 0.2, "mm", -1, 1, SRC)])
+    assert r.outcome == PASS
+
+
+def test_limits_need_a_source_and_order():
+    with pytest.raises(ValueError, match="source"):
+        Measurement("m", 1.0, "mm", -1.0, 1.0)
+    with pytest.raises(ValueError, match="low"):
+        Measurement("m", 1.0, "mm", 2.0, 1.0, SRC)
+    with pytest.raises(ValueError, match="not a number"):
+        Measurement("m", "abc", "mm")
+
+
+def test_verdict_fails_if_any_fails_or_empty():
+    r = Verdict("lap", metadata={"lap": "x.npz"})
+    assert r.outcome == FAIL  # nothing measured is not a pass
+    r.measure("a1.err_max", 0.78, "mm", None, 1.0, SRC)
+    assert r.outcome == PASS and r.exit_code == 0
+    r.measure("a2.err_max", 1.3, "mm", None, 1.0, SRC)
+    assert r.outcome == FAIL and r.exit_code == 1
+    assert [m.name for m in r.failures] == ["a2.err_max"]
+    with pytest.raises(ValueError, match="duplicate"):
+        r.measure("a2.err_max", 0.0)
+
+
+def test_to_dict_schema_and_strict_json(tmp_path):
+    r = TestResult("step-test", metadata={"axis": 1, "from_mm": 10.0, "nan_meta": math.nan})
+    r.measure("a1.final_error_mm", -0.78, "mm", -1.0, 1.0, SRC)
+    r.measure("a1.settle_s", math.nan, "s", None, 1.4, "seed Fig 3-9 (response 1.4 s)")
+    r.measure("a1.p1_peak_bar", 2.9, "bar", informational=True)
+    d = r.to_dict()
+    assert d["outcome"] == FAIL and d["schema"] == "hil-report/1" and d["name"] == "step-test"
+    assert d["metadata"]["axis"] == 1 and d["metadata"]["nan_meta"] is None
+    assert d["counts"] == {PASS: 1, FAIL: 1, INFO: 1}
+    for m in d["measurements"]:
+        assert {"name", "value", "units", "low", "high", "outcome", "source"} <= set(m)
+    assert d["measurements"][1]["value"] is None and d["measurements"][1]["outcome"] == FAIL
+    text = r.to_json(tmp_path / "report.json", kind="step")
+    back = json.loads((tmp_path / "report.json").read_text())
+    assert back == json.loads(text) and back["kind"] == "step"
+    again = TestResult.from_dict(back)
+    assert again.outcome == FAIL and math.isnan(again["a1.settle_s"].value)
+    assert again["a1.final_error_mm"].source == SRC
+
+
+def test_render_table_lists_every_measurement():
+    r = TestResult("lap")
+    r.measure("a1.tracking_rms_mm", 0.31, "mm", None, 1.0, SRC)
+    r.measure("a2.vel_peak_m_s", 0.25, "m/s", None, 0.2, "seed Table 5-1")
+    out = r.render_table()
+    lines = out.splitlines()
+    assert lines[-1].startswith("VERDICT: FAIL")
+    assert any(line.startswith("PASS") and "a1.tracking_rms_mm" in line for line in lines)
+    assert any(line.startswith("FAIL") and "seed Table 5-1" in line for line in lines)
