@@ -106,6 +106,7 @@ class SetProgram:
 
     index: int
     start: bool
+    pos: Pos | None = None
 
 
 @dataclass(frozen=True)

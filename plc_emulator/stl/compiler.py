@@ -94,7 +94,8 @@ class _Gen:
                     out.append(f"{ind}TEND[{act.index}] = ctx.now_s + {act.preselect_s!r}")
             elif isinstance(act, ast.SetProgram):
                 if act.index not in self.programs:
-                    raise StlError(f"P{act.index} is not defined in this program file", *self._where(prog))
+                    p = act.pos
+                    raise StlError(f"P{act.index} is not defined in this program file", p.file, p.line, p.col)
                 out.append(f"{ind}ctx.{'start' if act.start else 'stop'}_program({act.index})")
             elif isinstance(act, ast.Load):
                 expr = self.word(act.expr)
@@ -121,11 +122,6 @@ class _Gen:
                                    act.pos.file, act.pos.line, act.pos.col)
                 args = ", ".join(self.word(ast.Ref(a)) for a in act.args)
                 out.append(f"{ind}CFM[{act.number}](({args}{',' if act.args else ''}))")
-
-    @staticmethod
-    def _where(prog):
-        p = prog.pos
-        return (p.file, p.line, p.col) if p else ("<program>", 0, 0)
 
     def program(self, prog: ast.Program) -> list[str]:
         labels: dict[str, int] = {}

@@ -226,7 +226,7 @@ class Parser:
                 self.next()
             return ast.SetTimer(op.index, value, preselect)
         if op.area == "P":
-            return ast.SetProgram(op.index, value)
+            return ast.SetProgram(op.index, value, self.pos(t))
         if op.area == "I":
             verb = "SET" if value else "RESET"
             raise StlError(f"cannot {verb} the input {t.text!r}: inputs are read-only "
