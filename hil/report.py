@@ -1,0 +1,149 @@
+"""The report of one acceptance run: report.json, PNG plots per actuator, and an offline index.html.
+
+``write_report(result, recording, out_dir, kind)`` is the only entry point the commands need.
+The JSON is ``TestResult.to_dict()`` (schema ``hil-report/1``) plus ``kind``, ``plots`` and
+``recording``; plots are drawn from the recorder channels of the bench convention
+(``a{k}.nominal_mm``, ``a{k}.actual_mm``; see docs/report.md).
+"""
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hil.acceptance.measurement import TestResult
+from hil.acceptance.signals import derivatives
+from hil.recorder import Recorder
+from hil.report_html import render_html
+from hil.report_plots import TABLE_5_1, plot_channels, plot_motion_limits, plot_step, plot_tracking
+
+#: report kinds; "step" adds the Fig 3-9 style step-response plot
+KINDS = ("lap", "step", "bench")
+#: the CMAX position tolerance of seed Table 3-1 (mm)
+TOLERANCE_MM = 1.0
+#: stroke about which Table 5-1 position is measured: reference zero point 70 mm (seed 6.2, Fig 6-14)
+STROKE_REF_MM = 70.0
+
+_ACT = re.compile(r"^a(\d+)\.actual_mm$")
+
+
+@dataclass
+class ReportFiles:
+    """Paths written by ``write_report`` (absolute)."""
+
+    out_dir: Path
+    json: Path
+    html: Path
+    plots: list[Path] = field(default_factory=list)
+    recording: Path | None = None
+
+
+def actuators_in(recording: Recorder | Mapping[str, np.ndarray]) -> list[int]:
+    """Actuator numbers k that have an ``a{k}.actual_mm`` channel, ascending."""
+    ks = [int(m.group(1)) for name in recording if (m := _ACT.match(name))]
+    return sorted(ks)
+
+
+def _col(recording: Recorder | Mapping[str, np.ndarray], name: str) -> np.ndarray | None:
+    if name not in recording:
+        return None
+    return np.asarray(recording[name], dtype=np.float64)
+
+
+def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarray] | None,
+                 out_dir: str | Path, kind: str = "lap", *, tolerance_mm: float = TOLERANCE_MM,
+                 stroke_ref_mm: float = STROKE_REF_MM, limits: Mapping[str, float] | None = None,
+                 smooth_s: float | None = 0.02, max_points: int = 4000,
+                 extra_plots: Sequence[tuple[str, Sequence[str]]] = (),
+                 save_recording: bool = False, time_channel: str = "t_s") -> ReportFiles:
+    """Write report.json, per-actuator PNGs and index.html into ``out_dir``; return the paths.
+
+    ``recording`` is a ``Recorder`` (or a mapping name -> array with ``time_channel`` in s) or
+    None for a JSON + HTML report without plots. Per actuator k with ``a{k}.actual_mm``:
+    ``a{k}_tracking.png`` (needs ``a{k}.nominal_mm``; band = +-``tolerance_mm``, Table 3-1),
+    ``a{k}_motion.png`` (stroke - ``stroke_ref_mm`` in m, velocity, acceleration from
+    ``signals.derivatives(smooth_s)`` against Table 5-1 ``limits``), and for ``kind="step"``
+    ``a{k}_step.png`` (seed Fig 3-9 style). ``extra_plots`` are (title, channel names) drawn vs
+    time into ``extra_{i}.png``. ``save_recording`` also writes ``recording.npz`` next to them.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"report kind {kind!r}: expected one of {', '.join(KINDS)}")
+    if not isinstance(result, TestResult):
+        raise TypeError(f"result must be a TestResult, got {type(result).__name__}")
+    out = Path(out_dir).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    files = ReportFiles(out_dir=out, json=out / "report.json", html=out / "index.html")
+    captions: list[tuple[str, str]] = []
+    lim = dict(limits or TABLE_5_1)
+
+    if recording is not None and len(_time(recording, time_channel)):
+        t = _time(recording, time_channel)
+        for k in actuators_in(recording):
+            actual = _col(recording, f"a{k}.actual_mm")
+            nominal = _col(recording, f"a{k}.nominal_mm")
+            if kind == "step" and nominal is not None:
+                p = plot_step(out / f"a{k}_step.png", t, nominal, actual, k, max_points)
+                captions.append((f"Actuator {k}: step response, nominal and actual position "
+                                 "(style of seed Fig 3-9)", p.name))
+                files.plots.append(p)
+            if nominal is not None:
+                p = plot_tracking(out / f"a{k}_tracking.png", t, nominal, actual, k, tolerance_mm,
+                                  max_points)
+                captions.append((f"Actuator {k}: nominal vs actual with ±{tolerance_mm:g} mm band "
+                                 "(Table 3-1) and tracking error", p.name))
+                files.plots.append(p)
+            if t.size >= 3:
+                pos_m = (actual - stroke_ref_mm) / 1000.0
+                v, a = _safe_derivatives(t, pos_m, smooth_s)
+                p = plot_motion_limits(out / f"a{k}_motion.png", t, pos_m, v, a, k, lim, max_points)
+                captions.append((f"Actuator {k}: stroke about {stroke_ref_mm:g} mm, velocity and "
+                                 f"acceleration against Table 5-1 (smoothing {smooth_s or 0:g} s)", p.name))
+                files.plots.append(p)
+        for i, (title, names) in enumerate(extra_plots):
+            units = recording.units if isinstance(recording, Recorder) else {}
+            cols = []
+            for n in names:
+                y = _col(recording, n)
+                if y is None:
+                    raise ValueError(f"extra plot {title!r}: unknown channel {n!r}")
+                cols.append((n, units.get(n, ""), y))
+            p = plot_channels(out / f"extra_{i}.png", t, cols, title, max_points)
+            captions.append((title, p.name))
+            files.plots.append(p)
+        if save_recording:
+            if not isinstance(recording, Recorder):
+                raise TypeError("save_recording needs a Recorder")
+            files.recording = recording.save(out / "recording.npz")
+
+    doc = result.to_dict()
+    doc["kind"] = kind
+    doc["plots"] = [p.name for p in files.plots]
+    doc["recording"] = files.recording.name if files.recording else None
+    result.to_json(files.json, kind=kind, plots=doc["plots"], recording=doc["recording"])
+    files.html.write_text(render_html(doc, captions), encoding="utf-8")
+    return files
+
+
+def _time(recording: Recorder | Mapping[str, np.ndarray], time_channel: str) -> np.ndarray:
+    if time_channel not in recording:
+        raise ValueError(f"recording has no time channel {time_channel!r}")
+    return np.asarray(recording[time_channel], dtype=np.float64)
+
+
+def _safe_derivatives(t: np.ndarray, pos_m: np.ndarray, smooth_s: float | None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Derivatives for plotting; NaN samples are bridged by linear interpolation first."""
+    ok = np.isfinite(pos_m)
+    if ok.all():
+        return derivatives(t, pos_m, smooth_s)
+    if ok.sum() < 3:
+        nan = np.full_like(pos_m, np.nan)
+        return nan, nan
+    filled = np.interp(t, t[ok], pos_m[ok])
+    v, a = derivatives(t, filled, smooth_s)
+    v[~ok] = np.nan
+    a[~ok] = np.nan
+    return v, a
