@@ -194,6 +194,45 @@ class TestResult:
 Verdict = TestResult
 
 
+@dataclass(frozen=True)
+class Limit:
+    """A reusable pair of inclusive limits with units and the source that justifies them."""
+
+    low: float | None
+    high: float | None
+    units: str
+    source: str
+
+    def measure(self, name: str, value: float, description: str = "") -> Measurement:
+        """A ``Measurement`` of ``value`` (in ``units``) against this limit."""
+        return Measurement(name, value, self.units, self.low, self.high, self.source,
+                           description=description)
+
+
+#: limits taken from the seed, keyed by what they bound; peak values are compared against ``high``
+SEED_LIMITS: dict[str, Limit] = {
+    "tracking_error_abs_mm": Limit(None, 1.0, "mm", "seed Table 3-1: position tolerance 1.0 mm"),
+    "final_error_mm": Limit(-1.0, 1.0, "mm", "seed Table 3-1 and Fig 3-9..3-11: final error within 1 mm"),
+    "position_peak_m": Limit(None, 0.1, "m", "seed Table 5-1: actuator position +-0.1 m"),
+    "velocity_peak_m_s": Limit(None, 0.2, "m/s", "seed Table 5-1: actuator velocity +-0.2 m/s"),
+    "acceleration_peak_m_s2": Limit(None, 2.0, "m/s^2", "seed Table 5-1: actuator acceleration +-2 m/s^2"),
+    "step_response_s": Limit(None, 1.4, "s", "seed 3.2, Fig 3-9..3-11: step 10->70 mm response 1.4 s"),
+    "stroke_mm": Limit(10.0, 130.0, "mm", "seed 6.2, Fig 6-14: software end positions 10..130 mm"),
+}
+
+
+def table_5_1_measurements(prefix: str, peaks: Any) -> list[Measurement]:
+    """Position (m), velocity (m/s), acceleration (m/s^2) peak measurements against Table 5-1.
+
+    ``peaks`` has ``position``, ``velocity``, ``acceleration`` attributes in SI units, e.g. the
+    ``MotionPeaks`` of ``hil.acceptance.signals.motion_peaks``; names are ``{prefix}.position_peak_m``...
+    """
+    return [SEED_LIMITS["position_peak_m"].measure(f"{prefix}.position_peak_m", peaks.position),
+            SEED_LIMITS["velocity_peak_m_s"].measure(f"{prefix}.velocity_peak_m_s", peaks.velocity),
+            SEED_LIMITS["acceleration_peak_m_s2"].measure(f"{prefix}.acceleration_peak_m_s2",
+                                                          peaks.acceleration)]
+
+
 def _fmt(v: float | None) -> str:
     """Compact number for the table: '-' for None, 5 significant digits otherwise."""
     if v is None:

@@ -83,3 +83,18 @@ def test_render_table_lists_every_measurement():
     assert lines[-1].startswith("VERDICT: FAIL")
     assert any(line.startswith("PASS") and "a1.tracking_rms_mm" in line for line in lines)
     assert any(line.startswith("FAIL") and "seed Table 5-1" in line for line in lines)
+
+
+def test_seed_limits_and_table_5_1_helper():
+    from hil.acceptance import SEED_LIMITS, table_5_1_measurements
+    from hil.acceptance.signals import MotionPeaks
+
+    # seed 5.2.4 simulated lap maxima for actuator 3 all lie inside Table 5-1
+    ok = table_5_1_measurements("a3", MotionPeaks(0.0848, 0.1570, 1.5230))
+    assert [m.outcome for m in ok] == [PASS, PASS, PASS]
+    assert ok[1].name == "a3.velocity_peak_m_s" and "Table 5-1" in ok[1].source
+    edge = table_5_1_measurements("a1", MotionPeaks(0.1, 0.2, 2.0000001))
+    assert [m.outcome for m in edge] == [PASS, PASS, FAIL]
+    # seed Fig 3-9: final error -0.78 mm is within the Table 3-1 tolerance
+    assert SEED_LIMITS["final_error_mm"].measure("a1.final_error_mm", 69.21 - 69.99).outcome == PASS
+    assert SEED_LIMITS["stroke_mm"].measure("s", 9.99).outcome == FAIL
