@@ -7,7 +7,7 @@ import pytest
 
 from plc_emulator.stl.operands import parse_operand
 
-from .plc_helpers import THREE_AXIS, Rig, frame
+from plc_helpers import THREE_AXIS, Rig, frame
 
 
 def test_start_up_waits_for_each_handshake_bit():

@@ -7,7 +7,7 @@ from pathlib import Path
 from plc_emulator.loopback import LoopbackModule
 from plc_emulator.station import Station
 
-REPO = Path(__file__).resolve().parents[3]
+REPO = Path(__file__).resolve().parents[1]
 APPENDIX_C = REPO / "fixtures" / "plc" / "appendix_c.awl"
 THREE_AXIS = REPO / "fixtures" / "plc" / "three_axis.awl"
 SCAN_S = 0.002

@@ -1,0 +1,87 @@
+"""python -m plc_emulator PROGRAM: the bare CPX PLC in real time, I/O visible over EasyIP."""
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+from .loopback import LoopbackModule
+from .net.easyip_server import EasyIpServer
+from .net.receive import UdpReceiver
+from .realtime import RealtimeLoop
+from .receive_config import DEFAULT_FRAME_YAML, ConfigError, load_receive_config
+from .station import Station
+from .stl import StlError, parse_file
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Arguments of the bare emulator."""
+    p = argparse.ArgumentParser(
+        prog="python -m plc_emulator",
+        description="Run an FST STL program (e.g. fixtures/plc/appendix_c.awl) on an emulated Festo CPX "
+        "PLC in real time. Frames arrive on UDP (CFM 2); every operand is readable and writable over "
+        "EasyIP. With no module in a slot, its input words keep what EasyIP last wrote, so an EasyIP "
+        "client can play the CMAX. Stop with Ctrl-C.")
+    p.add_argument("program", help="the .awl program file")
+    p.add_argument("--bind", default="127.0.0.1", help="address to bind both sockets (default 127.0.0.1)")
+    p.add_argument("--udp-port", type=int, default=None,
+                   help="UDP port for frames (default: udp_port of the frame YAML, 1024)")
+    p.add_argument("--easyip-port", type=int, default=995, help="EasyIP UDP port (default 995)")
+    p.add_argument("--scan-ms", type=float, default=2.0, help="scan period in ms (default 2)")
+    p.add_argument("--frame-yaml", default=str(DEFAULT_FRAME_YAML), help="frame layout (receive base, port)")
+    p.add_argument("--loopback", type=int, default=0, metavar="N",
+                   help="plug N ideal loopback CMAX stand-ins into slots 1..N (default 0: bare slots)")
+    p.add_argument("--duration", type=float, default=float("inf"), help="stop after this many seconds")
+    p.add_argument("--quiet", action="store_true", help="no status line")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns 0 after a clean stop, 2 on bad input."""
+    args = build_parser().parse_args(argv)
+    if not 0.1 <= args.scan_ms <= 1000:
+        print(f"error: --scan-ms {args.scan_ms} must be within 0.1..1000", file=sys.stderr)
+        return 2
+    try:
+        config = load_receive_config(args.frame_yaml)
+        programs = parse_file(args.program)
+        port = args.udp_port if args.udp_port is not None else config.udp_port
+        receiver = UdpReceiver(args.bind, port)
+        station = Station(programs, receiver, config)
+        easyip = EasyIpServer(station.memory, args.bind, args.easyip_port)
+    except (StlError, ConfigError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"error: {args.program}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    for k in range(1, min(args.loopback, len(station.slots)) + 1):
+        station.plug(k, LoopbackModule(keep_history=False))
+    loop = RealtimeLoop(station, args.scan_ms / 1000.0, [easyip])
+    signal.signal(signal.SIGINT, lambda *_: loop.stop())
+    signal.signal(signal.SIGTERM, lambda *_: loop.stop())
+    print(f"plc_emulator: {args.program} | frames udp://{args.bind}:{receiver.port} | "
+          f"EasyIP udp://{args.bind}:{easyip.port} | scan {args.scan_ms:g} ms", flush=True)
+    last = [0, 0.0]
+
+    def status(t: float) -> None:
+        if args.quiet:
+            return
+        scans = loop.stats.scans
+        rate = (scans - last[0]) / max(t - last[1], 1e-9)
+        last[:] = [scans, t]
+        rs, us = receiver.stats, station.udp.stats
+        print(f"t={t:7.1f}s scans/s={rate:7.0f} rx={rs.received} used={rs.delivered} superseded={rs.superseded} "
+              f"rejected(truncated={us.truncated} empty={us.empty}) OW130={station.memory.word('OW130')} "
+              f"overruns={loop.stats.overruns}", flush=True)
+
+    loop.run(args.duration, status)
+    print(f"stopped after {loop.stats.scans} scans, {receiver.stats.received} datagrams, "
+          f"{loop.stats.overruns} overruns", flush=True)
+    receiver.close()
+    easyip.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

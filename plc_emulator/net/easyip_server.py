@@ -1,0 +1,83 @@
+"""EasyIP over a UDP socket: serve every pending packet between scans, and a small blocking client."""
+from __future__ import annotations
+
+import socket
+
+from ..memory import Memory
+from .easyip import EasyIpStats, handle, request_packet, send_packet, unpack_words, Header
+
+
+class EasyIpServer:
+    """A non-blocking UDP socket answering EasyIP packets from the station's operand image."""
+
+    def __init__(self, memory: Memory, bind: str = "127.0.0.1", port: int = 995):
+        self.memory = memory
+        self.stats = EasyIpStats()
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind((bind, port))
+        self.sock.setblocking(False)
+        self.port = self.sock.getsockname()[1]
+
+    def serve_pending(self) -> int:
+        """Answer every packet waiting on the socket; returns how many were read."""
+        n = 0
+        while True:
+            try:
+                data, peer = self.sock.recvfrom(2048)
+            except (BlockingIOError, InterruptedError):
+                return n
+            except OSError:
+                return n
+            n += 1
+            reply = handle(data, self.memory, self.stats)
+            if reply is not None:
+                try:
+                    self.sock.sendto(reply, peer)
+                except OSError:
+                    pass  # the client went away; nothing to do
+
+    def fileno(self) -> int:
+        """The socket's file descriptor (for select)."""
+        return self.sock.fileno()
+
+    def close(self) -> None:
+        """Close the socket."""
+        self.sock.close()
+
+
+class EasyIpClient:
+    """A blocking EasyIP client (for benches and tests): read and write words of a PLC."""
+
+    def __init__(self, host: str, port: int = 995, timeout_s: float = 1.0):
+        self.addr = (host, port)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.settimeout(timeout_s)
+        self.counter = 0
+
+    def _exchange(self, packet: bytes) -> bytes:
+        self.sock.sendto(packet, self.addr)
+        while True:
+            data = self.sock.recv(2048)
+            h = Header.unpack(data)
+            if h.counter == self.counter:
+                return data
+
+    def read(self, typ: int, offset: int, size: int) -> list[int]:
+        """Read ``size`` words; raises OSError on timeout, RuntimeError on an EasyIP error code."""
+        self.counter = (self.counter + 1) & 0xFFFF
+        data = self._exchange(request_packet(typ, offset, size, self.counter))
+        h = Header.unpack(data)
+        if h.error:
+            raise RuntimeError(f"EasyIP error 0x{h.error:02x} reading type {typ} offset {offset}")
+        return unpack_words(data)
+
+    def write(self, typ: int, offset: int, words: list[int]) -> None:
+        """Write words; raises OSError on timeout, RuntimeError on an EasyIP error code."""
+        self.counter = (self.counter + 1) & 0xFFFF
+        h = Header.unpack(self._exchange(send_packet(typ, offset, words, self.counter)))
+        if h.error:
+            raise RuntimeError(f"EasyIP error 0x{h.error:02x} writing type {typ} offset {offset}")
+
+    def close(self) -> None:
+        """Close the socket."""
+        self.sock.close()

@@ -1,0 +1,68 @@
+"""Run a station in real time: scans on absolute monotonic deadlines, EasyIP served between scans."""
+from __future__ import annotations
+
+import math
+import select
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+
+@dataclass
+class RealtimeStats:
+    """Counters of a real-time run."""
+
+    scans: int = 0
+    overruns: int = 0        # scans started more than one period late (missed slots are skipped)
+    max_late_s: float = 0.0
+
+
+class RealtimeLoop:
+    """Paces ``station.scan`` to ``period_s`` on the monotonic clock; no drift, overruns counted.
+
+    ``clock`` and ``wait`` are injectable; ``wait(fds, timeout_s)`` returns the ready file objects.
+    """
+
+    def __init__(self, station, period_s: float, servers=(), clock: Callable[[], float] = time.monotonic,
+                 wait=None):
+        self.station, self.period_s, self.servers = station, period_s, list(servers)
+        self.clock = clock
+        self.wait = wait or (lambda fds, timeout: select.select(fds, [], [], timeout)[0])
+        self.stats = RealtimeStats()
+        self.running = False
+
+    def run(self, duration_s: float = math.inf, on_second: Callable[[float], None] | None = None) -> None:
+        """Scan until ``duration_s`` has passed or :meth:`stop` is called; ``on_second(t)`` once a second."""
+        self.running = True
+        t0 = self.clock()
+        k = 0
+        next_report = 1.0
+        while self.running:
+            deadline = t0 + k * self.period_s
+            while True:
+                now = self.clock()
+                if now >= deadline:
+                    break
+                ready = self.wait(self.servers, deadline - now) if self.servers else time.sleep(deadline - now)
+                for srv in ready or ():
+                    srv.serve_pending()
+            for srv in self.servers:
+                srv.serve_pending()
+            t = now - t0
+            if t >= duration_s:
+                break
+            self.station.scan(t)
+            self.stats.scans += 1
+            late = now - deadline
+            self.stats.max_late_s = max(self.stats.max_late_s, late)
+            if late > self.period_s:
+                self.stats.overruns += 1
+                k = int((now - t0) / self.period_s)
+            k += 1
+            if on_second and t >= next_report:
+                on_second(t)
+                next_report += 1.0
+
+    def stop(self) -> None:
+        """Ask the loop to end after the current scan (safe from a signal handler)."""
+        self.running = False
