@@ -217,9 +217,11 @@ def sustained_oscillation(t: object, x: object, window_s: float, threshold: floa
     _same(t, x)
     if not window_s > 0:
         raise ValueError(f"window_s must be > 0, got {window_s}")
-    edges = np.arange(t[0], t[-1] + 1e-12, window_s)
-    starts = edges[:-1] if edges.size > 1 else edges
-    p2p = np.array([oscillation(t, x, s, s + window_s).peak_to_peak for s in starts])
+    # whole windows only: N samples of step dt span N*dt seconds (a short record is one window)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    n_win = max(int(np.floor((t[-1] - t[0] + dt) / window_s + 1e-9)), 1)
+    starts = t[0] + window_s * np.arange(n_win)
+    p2p = np.array([oscillation(t, x, s, s + window_s - 0.5 * dt).peak_to_peak for s in starts])
     above = np.nan_to_num(p2p, nan=0.0) > threshold
     best_len, best_i, run, run_i = 0, 0, 0, 0
     for i, flag in enumerate(above):

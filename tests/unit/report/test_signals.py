@@ -93,6 +93,10 @@ def test_sustained_oscillation_detects_burst_only():
     assert r.longest_s == pytest.approx(6.0)
     assert r.t_start == pytest.approx(8.0)
     assert r.freq_hz == pytest.approx(5.0, rel=1e-2)
+    assert r.window_t.size == 20 and r.window_t[-1] == pytest.approx(19.0)  # the last second counts
+    tail = np.where(t >= 16, 0.5 * np.sin(2 * np.pi * 5 * t), 0.0)
+    late = s.sustained_oscillation(t, tail, 1.0, 0.3, 4.0)
+    assert late.sustained and late.longest_s == pytest.approx(4.0) and late.t_start == pytest.approx(16.0)
     quiet = s.sustained_oscillation(t, 0.01 * np.sin(2 * np.pi * 5 * t), 1.0, 0.3, 3.0)
     assert not quiet.sustained and quiet.longest_s == 0.0
 
