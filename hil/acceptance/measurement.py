@@ -250,7 +250,7 @@ def render_table(result: TestResult, *, width: int = 110) -> str:
     for r in [head, *rows]:
         cells = [r[0].ljust(widths[0]), r[1].ljust(widths[1]), r[2].rjust(widths[2]),
                  r[3].ljust(widths[3]), r[4].rjust(widths[4]), r[5].rjust(widths[5])]
-        line = "  ".join(cells) + "  " + r[6]
+        line = ("  ".join(cells) + "  " + r[6]).rstrip()
         lines.append(line if len(line) <= width else line[: width - 1] + "…")
     c = result.counts()
     lines.append(f"VERDICT: {result.outcome}  ({c[PASS]} pass, {c[FAIL]} fail, {c[INFO]} info)")
