@@ -22,7 +22,7 @@ hil-test: install
 	HYPOTHESIS_PROFILE=$${HYPOTHESIS_PROFILE:-ci} $(PYTEST) -q -m hil tests/acceptance
 
 fuzz: install
-	HYPOTHESIS_PROFILE=fuzz FUZZ_SECONDS=$(FUZZ_SECONDS) $(PYTEST) -q tests/property -p no:cacheprovider
+	FUZZ_SECONDS=$(FUZZ_SECONDS) $(PY) tests/property/run_fuzz.py
 
 bench: install
 	$(PY) -m pytest -q -s tests/bench
