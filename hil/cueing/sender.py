@@ -1,0 +1,118 @@
+"""Real-time sender: frames over a UDP socket at 100 Hz on absolute monotonic deadlines."""
+from __future__ import annotations
+
+import ipaddress
+import socket
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hil.cueing.source import FrameSource
+from hil.cueing.telemetry import DT_S
+
+
+class TargetRefused(ValueError):
+    """A non-loopback target without --allow-motion."""
+
+
+def parse_target(text: str, default_port: int = 1024) -> tuple[str, int]:
+    """'HOST[:PORT]' -> (host, port)."""
+    host, _, port = text.rpartition(":") if ":" in text else (text, "", "")
+    if not host:
+        host, port = text, ""
+    try:
+        p = int(port) if port else default_port
+    except ValueError:
+        raise ValueError(f"bad port in {text!r}") from None
+    if not 1 <= p <= 65535:
+        raise ValueError(f"port {p} outside 1..65535")
+    return host, p
+
+
+def check_target(host: str, allow_motion: bool) -> str:
+    """Resolve host to an IPv4 address; refuse non-loopback unless allow_motion."""
+    try:
+        addr = socket.gethostbyname(host)
+    except OSError:
+        raise ValueError(f"cannot resolve host {host!r}") from None
+    if not ipaddress.ip_address(addr).is_loopback and not allow_motion:
+        raise TargetRefused(f"{host} ({addr}) is not loopback: this would move a real rig; "
+                            "pass --allow-motion to send anyway")
+    return addr
+
+
+@dataclass
+class SendStats:
+    """What a run did: frames sent, overruns, lateness and period jitter (s), interrupted flag."""
+
+    frames: int = 0
+    overruns: int = 0
+    interrupted: bool = False
+    lateness_s: list = field(default_factory=list)
+    send_times_s: list = field(default_factory=list)
+
+    def jitter(self) -> dict:
+        """Period jitter |period - 10 ms| p50 / p99 / max in ms, and lateness p99 in ms."""
+        t = np.asarray(self.send_times_s)
+        if len(t) < 2:
+            return {"p50_ms": 0.0, "p99_ms": 0.0, "max_ms": 0.0, "late_p99_ms": 0.0}
+        j = np.abs(np.diff(t) - DT_S) * 1000.0
+        late = np.asarray(self.lateness_s) * 1000.0
+        return {"p50_ms": float(np.percentile(j, 50)), "p99_ms": float(np.percentile(j, 99)),
+                "max_ms": float(j.max()), "late_p99_ms": float(np.percentile(late, 99))}
+
+
+def _sleep_until(deadline: float, clock, sleep) -> None:
+    """Sleep coarsely, then spin the last 1.5 ms for a sub-millisecond deadline."""
+    while True:
+        left = deadline - clock()
+        if left <= 0:
+            return
+        sleep(left - 0.0015 if left > 0.002 else 0)
+
+
+def send(source: FrameSource, addr: tuple[str, int], clock=time.monotonic, sleep=time.sleep,
+         sock: socket.socket | None = None, progress=None, max_frames: int | None = None) -> SendStats:
+    """Stream the source's frames to addr at 100 Hz on absolute deadlines; Ctrl-C parks the rig."""
+    own = sock is None
+    sock = sock or socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    stats = SendStats()
+    show = progress if progress is not None else sys.stderr.isatty()
+    total = len(source.result.t_s)
+    t0 = clock()
+    k = 0
+
+    def emit(data: bytes) -> None:
+        nonlocal k
+        deadline = t0 + k * DT_S
+        _sleep_until(deadline, clock, sleep)
+        now = clock()
+        late = now - deadline
+        if late > DT_S:
+            stats.overruns += 1
+        sock.sendto(data, addr)
+        stats.lateness_s.append(max(late, 0.0))
+        stats.send_times_s.append(now)
+        stats.frames += 1
+        k += 1
+
+    try:
+        try:
+            for fr in source:
+                emit(fr.frame_bytes)
+                if show and k % 50 == 0:
+                    sys.stderr.write(f"\rsending {min(100.0, 100.0 * k / max(total, 1)):5.1f} %")
+                if max_frames is not None and k >= max_frames:
+                    break
+        except KeyboardInterrupt:
+            stats.interrupted = True
+            for fr in source.park():
+                emit(fr.frame_bytes)
+    finally:
+        if show:
+            sys.stderr.write("\n")
+        if own:
+            sock.close()
+    return stats
