@@ -1,0 +1,59 @@
+"""CFM 2 receive rules: newest datagram wins, older ones counted; oversized truncated to the area."""
+from __future__ import annotations
+
+import socket
+
+from plc_emulator.net.receive import UdpReceiver
+from plc_helpers import Rig, frame
+
+
+def test_newest_datagram_between_scans_wins_and_older_are_counted():
+    rig = Rig()
+    rig.start_up()
+    for s in (20, 30, 40):
+        rig.station.receiver.push(frame(s))
+    rig.scan(6)
+    assert rig.word("OW130") == 4000
+    st = rig.station.receiver.stats
+    assert (st.received, st.superseded, st.delivered) == (3, 2, 1)
+
+
+def test_oversized_datagram_truncated_to_area_and_counted():
+    rig = Rig()
+    rig.start_up()
+    area = rig.station.config.receive_area_bytes
+    big = frame(50) + bytes([0xAA]) * 1000
+    before = rig.station.memory.areas["F"][13 + area // 2:]
+    rig.station.receiver.push(big)
+    rig.scan()
+    assert rig.station.udp.stats.truncated == 1
+    assert rig.station.memory.areas["F"][13 + area // 2:] == before
+    assert rig.word(f"FW{13 + area // 2 - 1}") == 0xAAAA
+    rig.scan(5)
+    assert rig.word("OW130") == 5000
+
+
+def test_empty_datagram_is_counted_and_copies_nothing():
+    rig = Rig()
+    rig.start_up()
+    rig.send(frame(60))
+    rig.send(b"")
+    assert rig.station.udp.stats.empty == 1 and rig.word("OW130") == 6000
+
+
+def test_udp_receiver_on_loopback_socket():
+    rx = UdpReceiver("127.0.0.1", 0)
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        assert rx.poll() is None
+        for k in range(5):
+            tx.sendto(bytes([k]) * 3, ("127.0.0.1", rx.port))
+        got = None
+        for _ in range(1000):
+            got = rx.poll() or got
+            if rx.stats.received == 5:
+                break
+        assert got == bytes([4]) * 3 and rx.stats.received == 5
+    finally:
+        tx.close()
+        rx.close()
