@@ -1,7 +1,6 @@
 """PLC benchmarks (print ratios; no timed assertions): interpreter vs hand-written ceiling, UDP ingest."""
 from __future__ import annotations
 
-import socket
 import subprocess
 import sys
 import time
