@@ -1,0 +1,104 @@
+"""The wire between sender and PLC in lock-step runs, with deterministic fault injection.
+
+Datagrams are the exact bytes a socket would carry. Each one gets an arrival time; faults
+(loss, duplication, reordering, fixed delay and jitter) are drawn from a seeded generator, so a
+run is repeatable bit for bit. Counts always add up: ``sent = delivered_unique + lost + in_flight``.
+"""
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class WireFaults:
+    """Fault rates of the wire (probabilities per datagram, times in seconds)."""
+
+    loss: float = 0.0
+    duplicate: float = 0.0
+    reorder: float = 0.0      # the datagram is held back by ``reorder_s`` so the next one overtakes it
+    reorder_s: float = 0.015
+    delay_s: float = 0.0
+    jitter_s: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self):
+        for name in ("loss", "duplicate", "reorder"):
+            v = getattr(self, name)
+            if not 0.0 <= v <= 1.0:
+                raise ValueError(f"wire fault '{name}' = {v} must be a probability in 0..1")
+        for name in ("reorder_s", "delay_s", "jitter_s"):
+            v = getattr(self, name)
+            if not 0.0 <= v <= 10.0:
+                raise ValueError(f"wire fault '{name}' = {v} s must be within 0..10 s")
+
+    @property
+    def any(self) -> bool:
+        """True when any fault is switched on."""
+        return bool(self.loss or self.duplicate or self.reorder or self.delay_s or self.jitter_s)
+
+
+@dataclass
+class WireStats:
+    """What happened on the wire."""
+
+    sent: int = 0              # datagrams the sender handed to the wire
+    lost: int = 0
+    duplicated: int = 0        # extra copies made
+    reordered: int = 0
+    delivered: int = 0         # datagrams handed to the receiver, copies included
+    delivered_unique: int = 0  # distinct sent datagrams that arrived at least once
+    latency_s: list = field(default_factory=list)
+
+
+class Wire:
+    """An in-memory datagram link: ``send(t, bytes)`` on one end, ``deliver(t)`` on the other."""
+
+    def __init__(self, faults: WireFaults = WireFaults()):
+        self.faults = faults
+        self.rng = np.random.default_rng(faults.seed)
+        self.stats = WireStats()
+        self._heap: list[tuple[float, int, int, float, bytes]] = []
+        self._seq = 0
+        self._seen: set[int] = set()
+
+    def send(self, t_s: float, datagram: bytes) -> None:
+        """Put one datagram on the wire at time ``t_s`` [s]."""
+        f = self.faults
+        self.stats.sent += 1
+        frame_id = self.stats.sent
+        if f.loss and self.rng.random() < f.loss:
+            self.stats.lost += 1
+            return
+        copies = 1
+        if f.duplicate and self.rng.random() < f.duplicate:
+            copies = 2
+            self.stats.duplicated += 1
+        for _ in range(copies):
+            delay = f.delay_s + (self.rng.random() * f.jitter_s if f.jitter_s else 0.0)
+            if f.reorder and self.rng.random() < f.reorder:
+                delay += f.reorder_s
+                self.stats.reordered += 1
+            self._seq += 1
+            heapq.heappush(self._heap, (t_s + delay, self._seq, frame_id, t_s, bytes(datagram)))
+
+    def deliver(self, t_s: float) -> list[bytes]:
+        """Datagrams that have arrived by ``t_s`` [s], in arrival order."""
+        out = []
+        heap = self._heap
+        while heap and heap[0][0] <= t_s:
+            arrive, _, frame_id, sent_t, data = heapq.heappop(heap)
+            out.append(data)
+            self.stats.delivered += 1
+            self.stats.latency_s.append(arrive - sent_t)
+            if frame_id not in self._seen:
+                self._seen.add(frame_id)
+                self.stats.delivered_unique += 1
+        return out
+
+    @property
+    def in_flight(self) -> int:
+        """Distinct datagrams sent but not yet delivered (nor lost)."""
+        return self.stats.sent - self.stats.lost - self.stats.delivered_unique
