@@ -1,0 +1,133 @@
+"""CLI subcommands of the cueing sender: `hil send`, `hil cue`, `hil fidelity`."""
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from hil.cueing.errors import CueingError
+
+LAP_HELP = ("'synthetic' (the project's generated lap), a Codemasters capture (.f32le raw float32 "
+            "packets or dr2_logger .npz), a physical-units CSV or an X-Sim raw CSV (docs/cueing.md)")
+EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _fail(msg: str) -> int:
+    print(f"hil: error: {msg}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def cmd_send(args) -> int:
+    """Stream a lap to a PLC (real or emulated) at 100 Hz."""
+    from hil.cueing.sender import TargetRefused, check_target, parse_target, send
+    from hil.cueing.source import FrameSource
+    try:
+        host, port = parse_target(args.to)
+        addr = check_target(host, args.allow_motion)
+        source = FrameSource(args.lap, args.cueing)
+    except TargetRefused as exc:
+        return _fail(str(exc))
+    except (CueingError, ValueError) as exc:
+        return _fail(str(exc))
+    stats = send(source, (addr, port))
+    j = stats.jitter()
+    print(f"sent {stats.frames} frames to {addr}:{port}; overruns {stats.overruns}; period jitter "
+          f"p50 {j['p50_ms']:.3f} ms p99 {j['p99_ms']:.3f} ms max {j['max_ms']:.3f} ms"
+          + ("; interrupted, rig parked at 70 mm" if stats.interrupted else ""))
+    return EXIT_FAIL if stats.interrupted else EXIT_PASS
+
+
+def cmd_cue(args) -> int:
+    """Offline cueing of a lap into a CSV, one row per 10 ms."""
+    from hil.cueing.modes import CueingMode
+    from hil.cueing.telemetry import load_lap
+    try:
+        stream = load_lap(args.lap)
+        res = CueingMode(args.cueing).run(stream)
+    except (CueingError, ValueError) as exc:
+        return _fail(str(exc))
+    out = Path(args.out)
+    if res.result is not None:
+        out_names = ["roll_x1000", "pitch_x1000", "heave_x1000", "actuator1_plus71", "actuator2_plus71",
+                     "actuator3_plus71"]
+        outputs = res.result
+    else:
+        n_legs = res.stroke_mm.shape[1]
+        out_names = [f"platform_{n}" for n in res.pose_names] + [f"stroke{i + 1}_mm" for i in range(n_legs)]
+        outputs = np.column_stack([res.pose, res.stroke_mm])
+    try:
+        with out.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["t_s", *res.input_names, *out_names])
+            for t, i, o in zip(res.t_s, res.inputs.tolist(), outputs.tolist(), strict=True):
+                w.writerow([f"{t:.2f}", *(_fmt(v) for v in i), *(_fmt(v) for v in o)])
+    except OSError as exc:
+        return _fail(f"{out}: cannot write: {exc.strerror}")
+    print(f"{len(res.t_s)} rows -> {out} (mode {res.mode}; telemetry counts {stream.counts})")
+    return EXIT_PASS
+
+
+def _fmt(v) -> str:
+    return str(v) if isinstance(v, int) else f"{v:.9g}"
+
+
+def cmd_fidelity(args) -> int:
+    """Vestibular fidelity comparison of platforms on a lap; report.json + PNGs."""
+    from hil.cueing.fidelity import evaluate, write_report
+    from hil.cueing.telemetry import load_lap
+    platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
+    bad = [p for p in platforms if p not in ("3dof", "6dof", "2dof")]
+    if bad or not platforms:
+        return _fail(f"--platforms: unknown {', '.join(bad) or '(none)'}; choose from 3dof,6dof,2dof")
+    try:
+        stream = load_lap(args.lap)
+        ev = evaluate(stream, platforms)
+    except (CueingError, ValueError) as exc:
+        return _fail(str(exc))
+    meta = {"command": "fidelity", "lap": str(args.lap), "platforms": list(platforms),
+            "samples": len(stream), "sample_time_s": 0.01, "telemetry_counts": stream.counts}
+    report = write_report(ev, meta, Path(args.report))
+    print(f"fidelity {report['outcome']}: {sum(m['outcome'] == 'FAIL' for m in report['measurements'])} "
+          f"failed measurement(s); report in {args.report}/report.json")
+    return EXIT_PASS if report["outcome"] == "PASS" else EXIT_FAIL
+
+
+def register(subparsers) -> None:
+    """Add `send`, `cue` and `fidelity` to the `hil` command."""
+    fmt = argparse.RawDescriptionHelpFormatter
+    p = subparsers.add_parser("send", help="stream a lap as USO frames over UDP at 100 Hz",
+                              formatter_class=fmt, description=(
+                                  "Stream a lap to a PLC at 100 Hz on absolute monotonic deadlines. Starts "
+                                  "and ends at the 70 mm zero point (ramps within Table 5-1); Ctrl-C parks "
+                                  "the rig the same way. Non-loopback targets need --allow-motion.\n"
+                                  "Exit: 0 sent, 1 interrupted, 2 bad input."))
+    p.add_argument("lap", metavar="LAP", help=LAP_HELP)
+    p.add_argument("--to", required=True, metavar="HOST[:PORT]", help="PLC address (port default 1024)")
+    p.add_argument("--cueing", default="appendix-d", choices=("appendix-d", "3dof", "2dof"),
+                   help="cueing mode (default appendix-d)")
+    p.add_argument("--allow-motion", action="store_true", help="allow a non-loopback target (a real rig)")
+    p.set_defaults(func=cmd_send)
+    p = subparsers.add_parser("cue", help="offline cueing of a lap into a CSV (one row per 10 ms)",
+                              formatter_class=fmt, description=(
+                                  "Columns: t_s, the six inputs as the mode received them, then outputs. "
+                                  "appendix-d: roll x1000, pitch x1000, heave x1000, actuators 1..3 + 71 "
+                                  "(the plugin's six results). Other modes: pose, then strokes (mm, +71).\n"
+                                  "Exit: 0 written, 2 bad input."))
+    p.add_argument("lap", metavar="LAP", help=LAP_HELP)
+    p.add_argument("--cueing", required=True, metavar="MODE",
+                   help="appendix-d, 3dof, 2dof, 6dof, or a path to a mode YAML")
+    p.add_argument("--out", required=True, metavar="FILE.csv", help="output CSV")
+    p.set_defaults(func=cmd_cue)
+    p = subparsers.add_parser("fidelity", help="vestibular fidelity of 3dof / 6dof / 2dof on a lap",
+                              formatter_class=fmt, description=(
+                                  "Sensed vehicle vs sensed simulator (canal + otolith models, seed 4.1) per "
+                                  "channel: RMSE, correlation, false cues; Table 5-1 maxima per actuator. "
+                                  "Writes report.json and one PNG per channel.\n"
+                                  "Exit: 0 PASS, 1 FAIL (a Table 5-1 limit broken), 2 bad input."))
+    p.add_argument("lap", metavar="LAP", help=LAP_HELP)
+    p.add_argument("--platforms", default="3dof,6dof,2dof", help="comma list (default 3dof,6dof,2dof)")
+    p.add_argument("--report", default="report/fidelity", metavar="DIR", help="output directory")
+    p.set_defaults(func=cmd_fidelity)

@@ -1,0 +1,120 @@
+"""Fidelity: sensed vehicle motion vs sensed simulator motion per platform, scores and report."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hil.cueing import kinematics as kin
+from hil.cueing.filters import discretise, rate_from_angle, run_filter
+from hil.cueing.modes import CueingMode, CueResult, motion_limits, refusal_fraction
+from hil.cueing.telemetry import DT_S, Stream
+from hil.cueing.vestibular import Vestibular
+from hil.cueing.washout import euler_rate_to_body
+
+CHANNELS = (("fx", "m/s^2"), ("fy", "m/s^2"), ("fz", "m/s^2"), ("wx", "rad/s"), ("wy", "rad/s"), ("wz", "rad/s"))
+TABLE_5_1 = {"stroke_m": 0.1, "velocity_mps": 0.2, "acceleration_mps2": 2.0}
+UNITS = {"stroke_m": "m", "velocity_mps": "m/s", "acceleration_mps2": "m/s^2"}
+
+
+def vehicle_motion(stream: Stream) -> tuple[np.ndarray, np.ndarray]:
+    """Vehicle specific force (N,3) m/s^2 and body angular velocity (N,3) rad/s (source rates if any)."""
+    if stream.rates_radps is not None:
+        return stream.f_mps2, stream.rates_radps
+    rate = run_filter(*discretise(*rate_from_angle(), DT_S), stream.angles_rad)
+    return stream.f_mps2, euler_rate_to_body(stream.angles_rad, rate)
+
+
+def simulator_motion(result: CueResult) -> tuple[np.ndarray, np.ndarray]:
+    """Platform specific force in frame B (N,3) and angular velocity (N,3) from the realised pose."""
+    if result.mode == "6dof":
+        pos = result.pose[:, 0:3]
+        ang = result.pose[:, 3:6]
+    else:
+        fk = kin.fk3(kin.stroke_mm_to_legs(result.stroke_mm - kin.STROKE_OFFSET_MM))
+        heave = np.where(fk.converged, fk.heave_m, result.pose[:, 0])
+        roll = np.where(fk.converged, fk.roll_rad, result.pose[:, 1])
+        pitch = np.where(fk.converged, fk.pitch_rad, result.pose[:, 2])
+        px, py = kin.constrained_xy(roll, pitch)
+        pos = np.column_stack([px, py, heave])
+        ang = np.column_stack([roll, pitch, np.zeros_like(roll)])
+    acc = np.gradient(np.gradient(pos, DT_S, axis=0), DT_S, axis=0)
+    r = kin.rotation_zyx(ang[:, 0], ang[:, 1], ang[:, 2])
+    f_b = np.einsum("nji,nj->ni", r, acc + np.array([0.0, 0.0, 9.81]))
+    omega = euler_rate_to_body(ang, np.gradient(ang, DT_S, axis=0))
+    return f_b, omega
+
+
+def scores(veh: np.ndarray, sim: np.ndarray, veh_raw: np.ndarray) -> dict:
+    """RMSE, correlation and false cues (sim sensed nonzero, sign opposite to the vehicle's) of one channel."""
+    rmse = float(np.sqrt(np.mean((veh - sim) ** 2)))
+    corr = float(np.corrcoef(veh, sim)[0, 1]) if np.std(veh) > 0 and np.std(sim) > 0 else 0.0
+    false = (sim != 0.0) & (np.sign(sim) == -np.sign(veh_raw)) & (veh_raw != 0.0)
+    episodes = int(np.count_nonzero(np.diff(false.astype(int)) == 1) + int(false[0])) if len(false) else 0
+    return {"rmse": rmse, "corr": corr, "false_cues": episodes, "false_cue_s": float(false.sum() * DT_S)}
+
+
+def evaluate(stream: Stream, platforms=("3dof", "6dof", "2dof")) -> dict:
+    """Sensed vehicle vs simulator for each platform: channel scores, Table 5-1 maxima and traces."""
+    vest = Vestibular(DT_S)
+    f_v, w_v = vehicle_motion(stream)
+    sensed_v = np.column_stack([vest.sense_force(f_v), vest.sense_rotation(w_v)])
+    out = {"vehicle": sensed_v, "platforms": {}}
+    for name in platforms:
+        res = CueingMode(name).run(stream)
+        f_s, w_s = simulator_motion(res)
+        sensed_s = np.column_stack([vest.sense_force(f_s), vest.sense_rotation(w_s)])
+        ch = {c: scores(sensed_v[:, i], sensed_s[:, i], sensed_v[:, i]) for i, (c, _) in enumerate(CHANNELS)}
+        out["platforms"][name] = {"sensed": sensed_s, "scores": ch, "limits": motion_limits(res),
+                                  "counts": res.counts,
+                                  "refusal": None if res.frame_strokes is None else
+                                  refusal_fraction(res.frame_strokes)}
+    return out
+
+
+def measurements(ev: dict) -> list[dict]:
+    """Report measurements: Table 5-1 maxima (limited) for rig platforms, fidelity scores (no limits)."""
+    ms = []
+    for name, p in ev["platforms"].items():
+        if name != "6dof":
+            for key, lim in TABLE_5_1.items():
+                for i, v in enumerate(p["limits"][key]):
+                    ms.append(_m(f"{name}.actuator{i + 1}.max_{key}", float(v), UNITS[key], -lim, lim))
+        for c, unit in CHANNELS:
+            s = p["scores"][c]
+            ms.append(_m(f"{name}.{c}.rmse", s["rmse"], unit, None, None))
+            ms.append(_m(f"{name}.{c}.corr", s["corr"], "", None, None))
+            ms.append(_m(f"{name}.{c}.false_cues", s["false_cues"], "count", None, None))
+    return ms
+
+
+def _m(name, value, units, low, high) -> dict:
+    ok = (low is None or value >= low) and (high is None or value <= high)
+    return {"name": name, "value": value, "units": units, "low": low, "high": high,
+            "outcome": "PASS" if ok else "FAIL"}
+
+
+def write_report(ev: dict, meta: dict, out_dir: Path) -> dict:
+    """Write report.json and one PNG per channel into out_dir; returns the report dict."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ms = measurements(ev)
+    report = {"run": meta, "measurements": ms,
+              "outcome": "PASS" if all(m["outcome"] == "PASS" for m in ms) else "FAIL"}
+    (out_dir / "report.json").write_text(json.dumps(report, indent=2))
+    t = DT_S * np.arange(len(ev["vehicle"]))
+    for i, (c, unit) in enumerate(CHANNELS):
+        fig, ax = plt.subplots(figsize=(10, 3.5))
+        ax.plot(t, ev["vehicle"][:, i], "k", lw=1, label="vehicle (sensed)")
+        for name, p in ev["platforms"].items():
+            ax.plot(t, p["sensed"][:, i], lw=0.8, label=f"{name} (sensed)")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(f"sensed {c} [{unit}]")
+        ax.legend(loc="upper right", fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out_dir / f"fidelity_{c}.png", dpi=90)
+        plt.close(fig)
+    return report
