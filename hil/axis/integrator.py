@@ -1,0 +1,73 @@
+"""Fixed-step deterministic integration of the three axes and the platform coupling (numba)."""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .control import control_cycle
+from .cylinder import chamber_pressure_rates, friction_step, stop_force
+from .layout import (
+    C_FMEAS, C_U, P_A1, P_A2, P_AIN, P_AOUT, P_APOLY, P_B, P_C, P_CLAMPED, P_CSTOP, P_DB, P_FC,
+    P_FS, P_FV, P_G, P_KSTOP, P_L, P_LAM, P_M, P_PATM, P_PS, P_T, P_TAU_SPOOL, P_V01, P_V02, P_VS,
+    P_VSTICK, S_A, S_CMD, S_FC, S_P1, S_P2, S_SPOOL, S_STUCK, S_V, S_X,
+)
+from .valve import chamber_flows
+
+
+@njit(fastmath=True)
+def physics_substep(P, S, k_c, c_c, dt):
+    """Advance all axes one physics sub-step dt [s]; rear pair (rows 1, 2) coupled by k_c, c_c."""
+    n = P.shape[0]
+    if n >= 3:
+        f_rear = -k_c * (S[1, S_X] - S[2, S_X]) - c_c * (S[1, S_V] - S[2, S_V])
+        S[1, S_FC] = f_rear
+        S[2, S_FC] = -f_rear
+    for i in range(n):
+        p = P[i]
+        s = S[i]
+        if p[P_CLAMPED] != 0.0:
+            s[S_V] = 0.0
+            s[S_A] = 0.0
+            continue
+        tau = p[P_TAU_SPOOL]
+        # spool: first-order lag towards the command (exact discretisation)
+        if tau > 0.0:
+            s[S_SPOOL] += (1.0 - math.exp(-dt / tau)) * (s[S_CMD] - s[S_SPOOL])
+        else:
+            s[S_SPOOL] = s[S_CMD]
+        x = s[S_X]
+        v = s[S_V]
+        p1 = s[S_P1]
+        p2 = s[S_P2]
+        m1, m2 = chamber_flows(s[S_SPOOL], p1, p2, p[P_PS], p[P_PATM], p[P_C], p[P_B], p[P_LAM],
+                               p[P_DB], p[P_T])
+        dp1, dp2 = chamber_pressure_rates(x, v, p1, p2, m1, m2, p[P_A1], p[P_A2], p[P_L], p[P_V01],
+                                          p[P_V02], p[P_AIN], p[P_AOUT], p[P_APOLY], p[P_T])
+        s[S_P1] = max(p1 + dp1 * dt, 1000.0)
+        s[S_P2] = max(p2 + dp2 * dt, 1000.0)
+        f_p = p1 * p[P_A1] - p2 * p[P_A2] - p[P_PATM] * (p[P_A1] - p[P_A2])
+        f_ext = f_p - p[P_M] * p[P_G] + stop_force(x, v, p[P_L], p[P_KSTOP], p[P_CSTOP]) + s[S_FC]
+        v_new, stuck, a = friction_step(v, f_ext, p[P_M], dt, p[P_FC], p[P_FS], p[P_FV], p[P_VS],
+                                        p[P_VSTICK])
+        s[S_V] = v_new
+        s[S_STUCK] = stuck
+        s[S_A] = a
+        s[S_X] = x + v_new * dt
+
+
+@njit(fastmath=True)
+def advance(P, S, C, k_c, c_c, n_cycles, n_sub, dt_sub):
+    """Run n_cycles CMAX control cycles, each followed by n_sub physics sub-steps of dt_sub [s]."""
+    n = P.shape[0]
+    dt_ctrl = n_sub * dt_sub
+    for _ in range(n_cycles):
+        for i in range(n):
+            p = P[i]
+            s = S[i]
+            c = C[i]
+            c[C_FMEAS] = s[S_P1] * p[P_A1] - s[S_P2] * p[P_A2] - p[P_PATM] * (p[P_A1] - p[P_A2])
+            control_cycle(p, s, c, dt_ctrl)
+            s[S_CMD] = c[C_U]
+        for _k in range(n_sub):
+            physics_substep(P, S, k_c, c_c, dt_sub)

@@ -1,0 +1,140 @@
+"""The virtual rig: the emulated CPX station, three simulated CMAX axes and the platform on one clock."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from plc_emulator.station import Station
+
+from .axis import layout as L
+from .axis.axis import initial_state, param_row
+from .axis.cmax import Cmax
+from .axis.integrator import advance
+from .platform import Platform
+from .rig_config import RigConfig, load_rig_config
+
+DEFAULT_RIG = Path(__file__).resolve().parent.parent / "fixtures" / "rig.yaml"
+
+
+@dataclass(frozen=True)
+class RigState:
+    """One control-cycle snapshot; per-axis arrays of length 3, SI units, axis coordinates."""
+
+    t_s: float
+    nominal_m: np.ndarray       # controller's nominal profile position
+    target_m: np.ndarray        # current target (setpoint accepted by the CMAX)
+    actual_m: np.ndarray        # encoder position (0.01 mm) as reported to the PLC
+    piston_m: np.ndarray        # true piston position from the lower stop
+    velocity_m_s: np.ndarray
+    p1_pa: np.ndarray           # head chamber, absolute
+    p2_pa: np.ndarray           # rod chamber, absolute
+    spool: np.ndarray           # valve spool [-1, 1]
+    valve_cmd: np.ndarray       # controller output [-1, 1]
+    mode: np.ndarray            # 0 off, 1 position control, 2 holding force, 3 homing
+    switches: np.ndarray        # cumulated position <-> holding-force switches
+    coupling_n: np.ndarray      # structure force on each piston
+    status_word: np.ndarray     # SCON | SPOS << 8 last answered to the PLC
+    setpoint_word: np.ndarray   # OW130 / OW134 / OW138 as the PLC wrote them (low 16 bits)
+
+
+class VirtualRig:
+    """Station + three CMAX/VPWP/DNCI axes + platform, advanced in lock-step on simulated time."""
+
+    def __init__(self, station: Station, cfg: RigConfig, platform: str = "3dof",
+                 coupling: float | None = None, limit_refusal: str = "warn"):
+        self.station = station
+        self.cfg = cfg
+        self.platform = Platform.from_config(cfg.platform, platform, coupling)
+        self.scan_s = cfg.clocks["plc_scan"]
+        self.cycle_s = cfg.clocks["control_cycle"]
+        n_cycles = self.scan_s / self.cycle_s
+        n_sub = self.cycle_s / cfg.clocks["physics_substep"]
+        if abs(n_cycles - round(n_cycles)) > 1e-9 or abs(n_sub - round(n_sub)) > 1e-9:
+            raise ValueError(f"{cfg.path}: clocks: plc_scan must be a multiple of control_cycle and "
+                             "control_cycle a multiple of physics_substep")
+        self.cycles_per_scan = int(round(n_cycles))
+        self.substeps = int(round(n_sub))
+        self.dt_sub = self.cycle_s / self.substeps
+        clamped = self.platform.clamped
+        self.P = np.array([param_row(a, cfg.environment, cl) for a, cl in zip(cfg.axes, clamped)])
+        self.S = np.zeros((3, L.N_S))
+        self.C = np.zeros((3, L.N_C))
+        for i in range(3):
+            x0 = self.platform.hold_stroke_m if clamped[i] else 0.0
+            self.S[i], self.C[i] = initial_state(self.P[i], x0)
+        self.c_coupling = self.platform.coupling_damping(float(self.P[1, L.P_M]))
+        self.axes = [Cmax(self.P[i], self.S[i], self.C[i], cfg.axes[i], limit_refusal) for i in range(3)]
+        for i, ax in enumerate(self.axes):
+            station.plug(i + 1, ax)
+        self.t_s = 0.0
+
+    @classmethod
+    def from_files(cls, program: str | Path, rig_yaml: str | Path = DEFAULT_RIG, platform: str = "3dof",
+                   coupling: float | None = None, frame_yaml: str | Path | None = None,
+                   limit_refusal: str = "warn", axis_overrides: dict[str, float] | None = None) -> VirtualRig:
+        """Load the PLC program and rig YAML; axis_overrides replaces SI axis values on all axes."""
+        cfg = load_rig_config(rig_yaml)
+        if axis_overrides:
+            cfg = cfg.with_axis(**axis_overrides)
+        return cls(Station.from_file(program, frame_yaml=frame_yaml), cfg, platform, coupling, limit_refusal)
+
+    # --- time ---------------------------------------------------------------------------------
+    def step_scan(self, on_cycle=None) -> None:
+        """One PLC scan (programs + backplane exchange), then the control cycles and physics of it.
+
+        on_cycle(rig), if given, is called after every control cycle (for a recorder).
+        """
+        for ax in self.axes:
+            ax.now_s = self.t_s
+        self.station.scan(self.t_s)
+        k_c = self.platform.coupling_n_per_m
+        if on_cycle is None:
+            advance(self.P, self.S, self.C, k_c, self.c_coupling, self.cycles_per_scan, self.substeps,
+                    self.dt_sub)
+            self.t_s += self.scan_s
+            return
+        for _ in range(self.cycles_per_scan):
+            advance(self.P, self.S, self.C, k_c, self.c_coupling, 1, self.substeps, self.dt_sub)
+            self.t_s += self.cycle_s
+            on_cycle(self)
+
+    def run(self, seconds: float, on_cycle=None) -> None:
+        """Advance whole scans covering ``seconds`` of simulated time."""
+        for _ in range(int(round(seconds / self.scan_s))):
+            self.step_scan(on_cycle)
+
+    # --- inputs -------------------------------------------------------------------------------
+    def push_frame(self, strokes_mm: tuple[int, int, int], pose: tuple[int, int, int] = (0, 0, 0)) -> bytes:
+        """Queue one 18-byte USO datagram (stroke words big-endian at bytes 4, 10, 16) for CFM 2."""
+        parts = []
+        for k in range(3):
+            parts.append(b"A" + str(k + 1).encode() + int(pose[k]).to_bytes(2, "big", signed=True)
+                         + int(strokes_mm[k]).to_bytes(2, "big"))
+        data = b"".join(parts)
+        self.station.receiver.push(data)
+        return data
+
+    def set_supply_pressure(self, bar_gauge: float, axis: int | None = None) -> None:
+        """Change the supply pressure [bar gauge] of one axis (1..3) or all; CMAX faults below 3.0."""
+        rows = range(3) if axis is None else [axis - 1]
+        for i in rows:
+            self.P[i, L.P_PS] = self.P[i, L.P_PATM] + bar_gauge * 1e5
+
+    def inject_encoder_fault(self, axis: int, active: bool = True) -> None:
+        """Freeze the encoder of axis 1..3 (signal lost); the CMAX raises the F2 'encoder' fault."""
+        self.C[axis - 1, L.C_ENC_FAULT] = 1.0 if active else 0.0
+
+    # --- outputs ------------------------------------------------------------------------------
+    def state(self) -> RigState:
+        """Snapshot of every axis now (copies)."""
+        S, C = self.S, self.C
+        mem = self.station.memory
+        words = np.array([mem.word(f"OW{Station.slot_word(i + 1) + 2}") for i in range(3)])
+        return RigState(
+            self.t_s, C[:, L.C_XN].copy(), C[:, L.C_TARGET].copy(), C[:, L.C_XM].copy(),
+            S[:, L.S_X].copy(), S[:, L.S_V].copy(), S[:, L.S_P1].copy(), S[:, L.S_P2].copy(),
+            S[:, L.S_SPOOL].copy(), C[:, L.C_U].copy(), C[:, L.C_MODE].astype(int),
+            C[:, L.C_SWITCHES].astype(int), S[:, L.S_FC].copy(),
+            np.array([ax.status_word for ax in self.axes]), words)

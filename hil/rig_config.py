@@ -1,0 +1,160 @@
+"""Load and validate fixtures/rig.yaml into SI parameters for the virtual rig."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+#: unit name in the YAML -> factor to SI
+UNIT_TO_SI = {
+    "ms": 1e-3, "s": 1.0, "bar": 1e5, "K": 1.0, "m/s2": 1.0, "mm": 1e-3, "m": 1.0, "cm3": 1e-6,
+    "kg": 1.0, "deg": 1.0, "N": 1.0, "N*s/m": 1.0, "N/m": 1.0, "mm/s": 1e-3, "m/s": 1.0,
+    "1": 1.0, "%": 1e-2, "m3/(s*Pa)": 1.0, "1/m": 1.0, "s/m": 1.0, "s2/m": 1.0, "1/N": 1.0, "rad/s": 1.0,
+}
+
+# key -> (unit, low, high) in YAML units; ranges are physical plausibility, inclusive.
+CLOCKS = {"plc_scan": ("ms", 0.1, 100.0), "control_cycle": ("ms", 0.1, 20.0),
+          "physics_substep": ("ms", 0.001, 1.0)}
+ENVIRONMENT = {"p_atm": ("bar", 0.5, 1.2), "temperature": ("K", 200.0, 400.0),
+               "gravity": ("m/s2", 0.0, 20.0)}
+AXIS = {
+    "bore": ("mm", 10.0, 200.0), "rod": ("mm", 0.0, 100.0), "stroke": ("mm", 10.0, 2000.0),
+    "dead_volume": ("cm3", 1.0, 2000.0), "load_mass": ("kg", 0.0, 500.0),
+    "moving_mass": ("kg", 0.01, 100.0), "fitting_angle": ("deg", -90.0, 90.0),
+    "friction_coulomb": ("N", 0.0, 2000.0), "friction_static": ("N", 0.0, 3000.0),
+    "friction_viscous": ("N*s/m", 0.0, 1e5), "stribeck_velocity": ("mm/s", 0.01, 1000.0),
+    "stick_velocity": ("mm/s", 0.0, 10.0), "stop_stiffness": ("N/m", 1e3, 1e9),
+    "stop_damping": ("N*s/m", 0.0, 1e6), "encoder_resolution": ("mm", 1e-4, 1.0),
+    "polytropic_in": ("1", 1.0, 1.4), "polytropic_out": ("1", 1.0, 1.4),
+    "polytropic_chamber": ("1", 1.0, 1.4), "supply_pressure": ("bar", 0.0, 12.0),
+    "sonic_conductance": ("m3/(s*Pa)", 1e-10, 1e-6), "critical_ratio": ("1", 0.0, 0.6),
+    "laminar_ratio": ("1", 0.9, 0.9999), "deadband": ("%", 0.0, 20.0), "spool_lag": ("ms", 0.0, 50.0),
+    "velocity": ("m/s", 0.001, 3.0), "acceleration": ("m/s2", 0.01, 50.0),
+    "deceleration": ("m/s2", 0.01, 50.0), "fast_stop_deceleration": ("m/s2", 0.01, 100.0),
+    "tolerance": ("mm", 0.01, 10.0),
+    "standstill_window": ("%", 1.0, 100.0), "standstill_velocity": ("mm/s", 0.0, 100.0),
+    "standstill_delay": ("ms", 0.0, 10000.0), "position_timeout": ("ms", 1.0, 60000.0),
+    "software_limit_low": ("mm", -2000.0, 2000.0), "software_limit_high": ("mm", -2000.0, 2000.0),
+    "homing_method": ("1", -18.0, 35.0), "homing_offset": ("mm", -2000.0, 2000.0),
+    "homing_velocity": ("mm/s", 0.1, 500.0), "homing_following_limit": ("mm", 0.1, 50.0),
+    "supply_min": ("bar", 0.0, 12.0), "reset_hold": ("ms", 0.0, 1000.0),
+    "gain_position": ("1/m", 0.0, 1e4), "gain_velocity": ("s/m", 0.0, 1e3),
+    "gain_acceleration": ("s2/m", 0.0, 100.0), "feedforward_velocity": ("s/m", 0.0, 100.0),
+    "feedforward_acceleration": ("s2/m", 0.0, 100.0), "gain_force": ("1/N", 0.0, 1.0),
+    "observer_bandwidth": ("rad/s", 1.0, 5000.0),
+    "setpoint_filter_time": ("s", 0.0, 5.0), "deadband_compensation": ("%", 0.0, 20.0),
+}
+PLATFORM_SCALAR = {"neutral_height": ("m", 0.1, 5.0), "rear_coupling_stiffness": ("N/m", 0.0, 1e9),
+                   "rear_coupling_damping_ratio": ("1", 0.0, 2.0), "hold_stroke_2dof": ("mm", 0.0, 250.0)}
+PLATFORM_POINTS = ("base_joints", "platform_joints")
+HOMING_METHODS = (-17, -18, 35)
+
+
+class RigConfigError(ValueError):
+    """A rig YAML problem: names the file and the key."""
+
+
+@dataclass
+class RigConfig:
+    """The rig in SI: clocks [s], environment, one parameter dict per axis, platform."""
+
+    path: str
+    clocks: dict[str, float]
+    environment: dict[str, float]
+    axes: list[dict[str, float]]
+    platform: dict[str, object]
+    sources: dict[str, str] = field(default_factory=dict)
+
+    def with_axis(self, **overrides_si: float) -> RigConfig:
+        """A copy with SI values replaced on all three axes (e.g. dead_volume=...)."""
+        axes = [dict(a, **overrides_si) for a in self.axes]
+        return RigConfig(self.path, dict(self.clocks), dict(self.environment), axes,
+                         dict(self.platform), dict(self.sources))
+
+
+def _entry(path: str, key: str, raw, spec) -> float:
+    unit, low, high = spec
+    if not isinstance(raw, dict) or "value" not in raw or "unit" not in raw:
+        raise RigConfigError(f"{path}: {key}: expected {{value, unit, source}}, got {raw!r}")
+    if "source" not in raw or not str(raw["source"]).strip():
+        raise RigConfigError(f"{path}: {key}: missing source")
+    if raw["unit"] != unit:
+        raise RigConfigError(f"{path}: {key}: unit must be '{unit}', got '{raw['unit']}'")
+    value = raw["value"]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise RigConfigError(f"{path}: {key}: value must be a number, got {value!r}")
+    if not low <= float(value) <= high:
+        raise RigConfigError(f"{path}: {key}: {value} {unit} outside [{low}, {high}] {unit}")
+    return float(value) * UNIT_TO_SI[unit]
+
+
+def _section(path: str, data: dict, name: str, schema: dict, partial: bool = False) -> dict[str, float]:
+    sec = data.get(name)
+    if not isinstance(sec, dict):
+        raise RigConfigError(f"{path}: {name}: missing section")
+    unknown = set(sec) - set(schema)
+    if unknown:
+        raise RigConfigError(f"{path}: {name}.{sorted(unknown)[0]}: unknown key")
+    out = {}
+    for key, spec in schema.items():
+        if key not in sec:
+            if partial:
+                continue
+            raise RigConfigError(f"{path}: {name}.{key}: missing key")
+        out[key] = _entry(path, f"{name}.{key}", sec[key], spec)
+    return out
+
+
+def _check_axis(path: str, name: str, a: dict[str, float]) -> None:
+    if a["rod"] >= a["bore"]:
+        raise RigConfigError(f"{path}: {name}.rod: must be smaller than bore")
+    if a["software_limit_low"] > a["software_limit_high"]:
+        raise RigConfigError(f"{path}: {name}.software_limit_low: above software_limit_high")
+    if int(a["homing_method"]) not in HOMING_METHODS or a["homing_method"] != int(a["homing_method"]):
+        raise RigConfigError(f"{path}: {name}.homing_method: must be one of {HOMING_METHODS}")
+    if a["friction_static"] < a["friction_coulomb"]:
+        raise RigConfigError(f"{path}: {name}.friction_static: below friction_coulomb")
+
+
+def load_rig_config(path: str | Path = "fixtures/rig.yaml") -> RigConfig:
+    """Read and validate a rig YAML; raise RigConfigError naming the file and key."""
+    path = str(path)
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = yaml.safe_load(f)
+    except (OSError, yaml.YAMLError) as exc:
+        raise RigConfigError(f"{path}: cannot read: {exc}") from exc
+    if not isinstance(data, dict) or data.get("schema") != "rig/1":
+        raise RigConfigError(f"{path}: schema: expected 'rig/1'")
+    clocks = _section(path, data, "clocks", CLOCKS)
+    env = _section(path, data, "environment", ENVIRONMENT)
+    common = _section(path, data, "axis", AXIS)
+    per = data.get("per_axis") or {}
+    if not isinstance(per, dict) or set(per) - {1, 2, 3}:
+        raise RigConfigError(f"{path}: per_axis: keys must be axis numbers 1, 2, 3")
+    axes = []
+    for n in (1, 2, 3):
+        over = _section(path, {f"per_axis.{n}": per.get(n) or {}}, f"per_axis.{n}", AXIS, partial=True)
+        a = dict(common, **over)
+        _check_axis(path, f"axis {n}", a)
+        axes.append(a)
+    plat_raw = data.get("platform")
+    if not isinstance(plat_raw, dict):
+        raise RigConfigError(f"{path}: platform: missing section")
+    scalars = {k: v for k, v in plat_raw.items() if k not in PLATFORM_POINTS}
+    platform: dict[str, object] = _section(path, {"platform": scalars}, "platform", PLATFORM_SCALAR)
+    for key in PLATFORM_POINTS:
+        raw = plat_raw.get(key)
+        if not isinstance(raw, dict) or raw.get("unit") != "m":
+            raise RigConfigError(f"{path}: platform.{key}: missing key or unit not 'm'")
+        pts = raw.get("value")
+        ok = (isinstance(pts, list) and len(pts) == 3
+              and all(isinstance(p, list) and len(p) == 3 and all(isinstance(c, (int, float)) for c in p)
+                      for p in pts))
+        if not ok:
+            raise RigConfigError(f"{path}: platform.{key}: expected three [x, y, z] points in m")
+        platform[key] = [[float(c) for c in p] for p in pts]
+    if clocks["control_cycle"] < clocks["physics_substep"] - 1e-15:
+        raise RigConfigError(f"{path}: clocks.physics_substep: longer than control_cycle")
+    return RigConfig(path, clocks, env, axes, platform)
