@@ -28,6 +28,7 @@ class Platform:
     coupling_n_per_m: float
     damping_ratio: float
     hold_stroke_m: float
+    mismatch_m: float = 0.0           # strain-free stroke2 - stroke3 of the structure [m]
 
     @classmethod
     def from_config(cls, plat: dict, kind: str = "3dof", coupling_n_per_m: float | None = None) -> Platform:
@@ -38,7 +39,8 @@ class Platform:
         if k < 0.0 or not math.isfinite(k):
             raise ValueError(f"coupling stiffness must be finite and >= 0 N/m, got {k}")
         return cls(kind, np.array(plat["platform_joints"]), np.array(plat["base_joints"]),
-                   plat["neutral_height"], k, plat["rear_coupling_damping_ratio"], plat["hold_stroke_2dof"])
+                   plat["neutral_height"], k, plat["rear_coupling_damping_ratio"], plat["hold_stroke_2dof"],
+                   plat["rear_mismatch"])
 
     def coupling_damping(self, mass_kg: float) -> float:
         """Damping [N s/m] of the rear coupling for piston masses mass_kg (relative mode m/2)."""
@@ -63,4 +65,4 @@ class Platform:
     def rear_coupling_force(self, x2_m: float, x3_m: float, v2: float = 0.0, v3: float = 0.0,
                             mass_kg: float = 26.5) -> float:
         """Force [N] the structure puts on actuator 2 (actuator 3 gets the opposite)."""
-        return -self.coupling_n_per_m * (x2_m - x3_m) - self.coupling_damping(mass_kg) * (v2 - v3)
+        return -self.coupling_n_per_m * (x2_m - x3_m - self.mismatch_m) - self.coupling_damping(mass_kg) * (v2 - v3)

@@ -16,11 +16,14 @@ from .valve import chamber_flows
 
 
 @njit(fastmath=True)
-def physics_substep(P, S, k_c, c_c, dt):
-    """Advance all axes one physics sub-step dt [s]; rear pair (rows 1, 2) coupled by k_c, c_c."""
+def physics_substep(P, S, k_c, c_c, delta, dt):
+    """Advance all axes one physics sub-step dt [s]; rear pair (rows 1, 2) coupled by k_c, c_c.
+
+    delta [m] is the strain-free stroke difference x2 - x3 of the over-constrained structure.
+    """
     n = P.shape[0]
     if n >= 3:
-        f_rear = -k_c * (S[1, S_X] - S[2, S_X]) - c_c * (S[1, S_V] - S[2, S_V])
+        f_rear = -k_c * (S[1, S_X] - S[2, S_X] - delta) - c_c * (S[1, S_V] - S[2, S_V])
         S[1, S_FC] = f_rear
         S[2, S_FC] = -f_rear
     for i in range(n):
@@ -57,7 +60,7 @@ def physics_substep(P, S, k_c, c_c, dt):
 
 
 @njit(fastmath=True)
-def advance(P, S, C, k_c, c_c, n_cycles, n_sub, dt_sub):
+def advance(P, S, C, k_c, c_c, delta, n_cycles, n_sub, dt_sub):
     """Run n_cycles CMAX control cycles, each followed by n_sub physics sub-steps of dt_sub [s]."""
     n = P.shape[0]
     dt_ctrl = n_sub * dt_sub
@@ -70,4 +73,4 @@ def advance(P, S, C, k_c, c_c, n_cycles, n_sub, dt_sub):
             control_cycle(p, s, c, dt_ctrl)
             s[S_CMD] = c[C_U]
         for _k in range(n_sub):
-            physics_substep(P, S, k_c, c_c, dt_sub)
+            physics_substep(P, S, k_c, c_c, delta, dt_sub)

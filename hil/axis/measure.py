@@ -110,3 +110,21 @@ def oscillation_m(tr: Trace, axis: int, t_from: float) -> float:
     sel = tr.t_s >= t_from
     e = tr.actual_m[sel, axis - 1] - tr.nominal_m[sel, axis - 1]
     return float(np.ptp(e)) if len(e) else 0.0
+
+
+def single_axis_program(three_axis_text: str, axis: int) -> str:
+    """A variant of fixtures/plc/three_axis.awl that sets up and waits for one axis (1..3) only."""
+    setup = {1: '" AXIS 1 SETUP', 2: '" AXIS 2 SETUP', 3: '" AXIS 3 SETUP'}
+    ack = {1: "I128.9", 2: "I132.9", 3: "I136.9"}
+    out = []
+    for line in three_axis_text.splitlines():
+        if any(tag in line for n, tag in setup.items() if n != axis) and "SET" in line:
+            continue
+        if any(ack[n] in line for n in ack if n != axis) and "ACK" in line:
+            continue
+        if ack[axis] in line and "ACK" in line:
+            line = f"  IF                {ack[axis]}      \" ACK AXIS {axis}"
+        out.append(line)
+    text = "\n".join(out) + "\n"
+    # P0 STEP 0 must still start with THEN: the first remaining SET line of the step
+    return text.replace("STEP 0\n       SET", "STEP 0\n  THEN SET", 1)
