@@ -5,7 +5,9 @@ y = +-0.15 m). With universal joints the platform is over-constrained (seed 2.4.
 a roll of the rear pair (stroke2 != stroke3) needs the joints and the structure to deform. The
 structure is reduced to ONE named parameter, ``rear_coupling_stiffness`` [N/m], an equivalent
 linear spring on stroke2 - stroke3 (0 = ideal spherical joints, no coupling), with a small
-structural damping ratio. The load each leg carries is the Table 3-1 mass (25 kg).
+structural damping ratio. The strain-free difference is not zero: misaligned joint axes make it
+grow with the extension, misalignment * (stroke2 + stroke3) / 2, zero on the lower stops where
+both axes home, so two independent position loops commanded to the same stroke fight. The load each leg carries is the Table 3-1 mass (25 kg).
 """
 from __future__ import annotations
 
@@ -28,7 +30,7 @@ class Platform:
     coupling_n_per_m: float
     damping_ratio: float
     hold_stroke_m: float
-    mismatch_m: float = 0.0           # strain-free stroke2 - stroke3 of the structure [m]
+    misalignment: float = 0.0         # strain-free stroke2 - stroke3 per metre of mean extension [-]
 
     @classmethod
     def from_config(cls, plat: dict, kind: str = "3dof", coupling_n_per_m: float | None = None) -> Platform:
@@ -40,7 +42,7 @@ class Platform:
             raise ValueError(f"coupling stiffness must be finite and >= 0 N/m, got {k}")
         return cls(kind, np.array(plat["platform_joints"]), np.array(plat["base_joints"]),
                    plat["neutral_height"], k, plat["rear_coupling_damping_ratio"], plat["hold_stroke_2dof"],
-                   plat["rear_mismatch"])
+                   plat["rear_misalignment"])
 
     def coupling_damping(self, mass_kg: float) -> float:
         """Damping [N s/m] of the rear coupling for piston masses mass_kg (relative mode m/2)."""
@@ -65,4 +67,5 @@ class Platform:
     def rear_coupling_force(self, x2_m: float, x3_m: float, v2: float = 0.0, v3: float = 0.0,
                             mass_kg: float = 26.5) -> float:
         """Force [N] the structure puts on actuator 2 (actuator 3 gets the opposite)."""
-        return -self.coupling_n_per_m * (x2_m - x3_m - self.mismatch_m) - self.coupling_damping(mass_kg) * (v2 - v3)
+        free = self.misalignment * 0.5 * (x2_m + x3_m)
+        return -self.coupling_n_per_m * (x2_m - x3_m - free) - self.coupling_damping(mass_kg) * (v2 - v3)

@@ -47,7 +47,7 @@ AXIS = {
 }
 PLATFORM_SCALAR = {"neutral_height": ("m", 0.1, 5.0), "rear_coupling_stiffness": ("N/m", 0.0, 1e9),
                    "rear_coupling_damping_ratio": ("1", 0.0, 2.0), "hold_stroke_2dof": ("mm", 0.0, 250.0),
-                   "rear_mismatch": ("mm", -20.0, 20.0)}
+                   "rear_misalignment": ("1", -0.5, 0.5)}
 PLATFORM_POINTS = ("base_joints", "platform_joints")
 HOMING_METHODS = (-17, -18, 35)
 

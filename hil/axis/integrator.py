@@ -16,14 +16,16 @@ from .valve import chamber_flows
 
 
 @njit(fastmath=True)
-def physics_substep(P, S, k_c, c_c, delta, dt):
+def physics_substep(P, S, k_c, c_c, gamma, dt):
     """Advance all axes one physics sub-step dt [s]; rear pair (rows 1, 2) coupled by k_c, c_c.
 
-    delta [m] is the strain-free stroke difference x2 - x3 of the over-constrained structure.
+    gamma [-] is the misalignment of the over-constrained rear joints: the strain-free stroke
+    difference x2 - x3 grows as gamma (x2 + x3) / 2 with the extension (zero on the lower stops).
     """
     n = P.shape[0]
     if n >= 3:
-        f_rear = -k_c * (S[1, S_X] - S[2, S_X] - delta) - c_c * (S[1, S_V] - S[2, S_V])
+        x_free = gamma * 0.5 * (S[1, S_X] + S[2, S_X])
+        f_rear = -k_c * (S[1, S_X] - S[2, S_X] - x_free) - c_c * (S[1, S_V] - S[2, S_V])
         S[1, S_FC] = f_rear
         S[2, S_FC] = -f_rear
     for i in range(n):
@@ -60,7 +62,7 @@ def physics_substep(P, S, k_c, c_c, delta, dt):
 
 
 @njit(fastmath=True)
-def advance(P, S, C, k_c, c_c, delta, n_cycles, n_sub, dt_sub):
+def advance(P, S, C, k_c, c_c, gamma, n_cycles, n_sub, dt_sub):
     """Run n_cycles CMAX control cycles, each followed by n_sub physics sub-steps of dt_sub [s]."""
     n = P.shape[0]
     dt_ctrl = n_sub * dt_sub
@@ -73,4 +75,4 @@ def advance(P, S, C, k_c, c_c, delta, n_cycles, n_sub, dt_sub):
             control_cycle(p, s, c, dt_ctrl)
             s[S_CMD] = c[C_U]
         for _k in range(n_sub):
-            physics_substep(P, S, k_c, c_c, delta, dt_sub)
+            physics_substep(P, S, k_c, c_c, gamma, dt_sub)
