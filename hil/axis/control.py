@@ -141,7 +141,8 @@ def control_cycle(p, s, c, dt):
             c[C_FHOLD] = c[C_FMEAS]
             c[C_SWITCHES] += 1.0
     elif c[C_MODE] == MODE_HOLD:
-        if abs(e) > p[P_WIN] or abs(c[C_VH]) > vs or abs(c[C_VN]) > vs:
+        # leaves the window, moves, or a new job makes the profile run again
+        if abs(e) > p[P_WIN] or abs(c[C_VH]) > vs or abs(c[C_VN]) > vs or c[C_XP] != c[C_TARGET]:
             c[C_MODE] = MODE_POSITION
             c[C_TSTILL] = 0.0
             c[C_SWITCHES] += 1.0

@@ -1,0 +1,149 @@
+"""The CMAX FHPP state machine driven bit for bit with hand-built output bytes (no PLC)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hil.axis import fhpp as F
+from hil.axis import layout as L
+from hil.axis.axis import initial_state, param_row
+from hil.axis.cmax import Cmax
+from hil.axis.integrator import advance
+from hil.rig_config import load_rig_config
+
+ENABLE_ONLY = F.bits(F.ENABLE)
+OPERATE = F.bits(F.ENABLE, F.STOP, F.BRAKE, F.OPM1)
+
+
+class Bench:
+    """One CMAX + axis on its own arrays, a 2 ms bus cycle and 1 ms control cycles."""
+
+    def __init__(self, repo, **over):
+        cfg = load_rig_config(repo / "fixtures/rig.yaml")
+        a = dict(cfg.axes[0], **over)
+        self.P = param_row(a, cfg.environment)[None, :]
+        s, c = initial_state(self.P[0])
+        self.S, self.C = s[None, :].copy(), c[None, :].copy()
+        self.cmax = Cmax(self.P[0], self.S[0], self.C[0], a)
+        self.t = 0.0
+
+    def cycle(self, ccon=0, cpos=0, cdir=0, speed=0, setpoint=0, n=1):
+        for _ in range(n):
+            self.cmax.now_s = self.t
+            inp = self.cmax.bus_cycle(F.pack_outputs(ccon, cpos >> 8 if cpos > 255 else cpos, cdir, speed, setpoint))
+            advance(self.P, self.S, self.C, 0.0, 0.0, 0.0, 2, 10, 1e-4)
+            self.t += 2e-3
+        return inp
+
+    @staticmethod
+    def word(inp):
+        return inp[0] | inp[1] << 8
+
+    def home(self):
+        self.cycle(OPERATE, n=2)
+        self.cycle(OPERATE, F.bits(F.HOM), n=1)
+        for _ in range(1000):
+            inp = self.cycle(OPERATE, F.bits(F.HOM))
+            if self.word(inp) & (1 << F.S_REF):
+                return inp
+        raise AssertionError("no REF")
+
+
+def bit(inp, n):
+    return bool((inp[0] | inp[1] << 8) >> n & 1)
+
+
+def test_enable_sequence(repo):
+    b = Bench(repo)
+    inp = b.cycle(0)
+    assert not bit(inp, F.S_ENABLED) and bit(inp, F.S_24VL)
+    inp = b.cycle(ENABLE_ONLY)
+    assert bit(inp, F.S_ENABLED) and not bit(inp, F.S_OPEN)
+    inp = b.cycle(OPERATE)
+    assert bit(inp, F.S_OPEN) and bit(inp, F.S_OPM1) and not bit(inp, F.S_OPM2) and not bit(inp, F.S_FAULT)
+
+
+def test_homing_method_minus_17_sets_ref_at_the_stop(repo):
+    b = Bench(repo)
+    inp = b.home()
+    assert bit(inp, F.S_REF) and bit(inp, F.S_MC)
+    pos = int.from_bytes(inp[4:8], "little", signed=True)
+    assert abs(pos) <= 20          # axis zero at the lower stop (offset 0), within 0.2 mm
+
+
+def test_homing_offset_moves_axis_zero(repo):
+    b = Bench(repo, homing_offset=0.005)
+    b.home()
+    inp = b.cycle(OPERATE, n=1)
+    pos = int.from_bytes(inp[4:8], "little", signed=True)
+    assert pos == pytest.approx(-500, abs=20)   # the stop is at -5 mm when axis zero = ref + 5 mm
+
+
+def test_start_ack_mc_handshake_and_cont(repo):
+    b = Bench(repo)
+    b.home()
+    start = F.bits(F.START) >> 8
+    cont = F.bits(F.CONT)
+    inp = b.cycle(OPERATE, start, cont, 100, 1100)
+    assert bit(inp, F.S_ACK) and not bit(inp, F.S_MC)
+    inp = b.cycle(OPERATE, start, cont, 100, 1100, n=1000)
+    assert bit(inp, F.S_MC)
+    assert int.from_bytes(inp[4:8], "little", signed=True) == pytest.approx(1100, abs=100)
+    # CONT: a new setpoint word is followed without a new START edge
+    inp = b.cycle(OPERATE, start, cont, 100, 3000, n=1500)
+    assert int.from_bytes(inp[4:8], "little", signed=True) == pytest.approx(3000, abs=100)
+    inp = b.cycle(OPERATE, 0, cont, 100, 3000)
+    assert not bit(inp, F.S_ACK)
+
+
+def test_start_refused_without_reference_or_with_fault(repo):
+    b = Bench(repo)
+    b.cycle(OPERATE, n=2)
+    inp = b.cycle(OPERATE, F.bits(F.START) >> 8, 0, 100, 5000)
+    assert not bit(inp, F.S_ACK) and b.cmax.refused_starts == 1
+    b.home()
+    b.P[0, L.P_PS] = b.P[0, L.P_PATM] + 2.5e5          # supply drops to 2.5 bar < PNU 1141 minimum
+    inp = b.cycle(OPERATE)
+    assert bit(inp, F.S_FAULT) and not bit(inp, F.S_ENABLED) and b.cmax.fault == "supply_pressure"
+    inp = b.cycle(OPERATE, F.bits(F.START) >> 8, 0, 100, 5000)
+    assert not bit(inp, F.S_ACK)
+
+
+def test_reset_needs_a_held_rising_edge_and_a_gone_cause(repo):
+    b = Bench(repo)
+    b.home()
+    b.C[0, L.C_ENC_FAULT] = 1.0
+    assert bit(b.cycle(OPERATE), F.S_FAULT)
+    b.C[0, L.C_ENC_FAULT] = 0.0
+    reset = OPERATE | F.bits(F.RESET)
+    assert bit(b.cycle(reset, n=2), F.S_FAULT)          # 4 ms: not yet held 10 ms
+    inp = b.cycle(reset, n=5)
+    assert not bit(inp, F.S_FAULT) and not bit(inp, F.S_REF)   # encoder fault loses the reference
+
+
+def test_software_limit_refuses_target(repo):
+    b = Bench(repo)
+    b.home()
+    inp = b.cycle(OPERATE, F.bits(F.START) >> 8, F.bits(F.CONT), 100, 13500)   # 135 mm > 130 mm
+    assert bit(inp, F.S_WARN) and not bit(inp, F.S_ACK) and b.cmax.refused_targets == 1
+    assert b.C[0, L.C_TARGET] == pytest.approx(0.0, abs=1e-4)
+
+
+def test_standstill_switches_to_holding_force(repo):
+    b = Bench(repo)
+    b.home()
+    start, cont = F.bits(F.START) >> 8, F.bits(F.CONT)
+    b.cycle(OPERATE, start, cont, 100, 2000, n=1500)
+    modes = []
+    for _ in range(200):
+        b.cycle(OPERATE, start, cont, 100, 2000)
+        modes.append(b.C[0, L.C_MODE])
+    err = abs(b.C[0, L.C_XN] - b.C[0, L.C_XM])
+    if err <= b.P[0, L.P_WIN]:
+        assert modes[-1] == L.MODE_HOLD          # within 70 % of tolerance and still: holding force
+    else:
+        assert modes[-1] == L.MODE_POSITION      # stopped outside the window: stays in position control
+    # a new target outside the window brings position control back
+    b.cycle(OPERATE, start, cont, 100, 4000, n=5)
+    assert b.C[0, L.C_MODE] == L.MODE_POSITION
+    assert np.isfinite(b.C[0, L.C_U])

@@ -1,0 +1,55 @@
+"""fixtures/rig.yaml loads, converts to SI, and bad entries name the file and key."""
+from __future__ import annotations
+
+import pytest
+import yaml
+
+from hil.rig_config import RigConfigError, load_rig_config
+
+
+def _write(tmp_path, repo, edit):
+    data = yaml.safe_load((repo / "fixtures/rig.yaml").read_text())
+    edit(data)
+    p = tmp_path / "rig.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+def test_loads_table_3_1_in_si(repo):
+    cfg = load_rig_config(repo / "fixtures/rig.yaml")
+    a = cfg.axes[0]
+    assert a["load_mass"] == 25.0 and a["supply_pressure"] == pytest.approx(3.0e5)
+    assert a["velocity"] == 0.2 and a["acceleration"] == 2.0 and a["tolerance"] == pytest.approx(1e-3)
+    assert a["software_limit_low"] == pytest.approx(0.010) and a["software_limit_high"] == pytest.approx(0.130)
+    assert cfg.clocks == {"plc_scan": pytest.approx(2e-3), "control_cycle": pytest.approx(1e-3),
+                          "physics_substep": pytest.approx(1e-4)}
+
+
+def test_missing_key(tmp_path, repo):
+    p = _write(tmp_path, repo, lambda d: d["axis"].pop("dead_volume"))
+    with pytest.raises(RigConfigError, match=r"rig\.yaml: axis\.dead_volume: missing key"):
+        load_rig_config(p)
+
+
+def test_wrong_unit(tmp_path, repo):
+    p = _write(tmp_path, repo, lambda d: d["axis"]["bore"].update(unit="m"))
+    with pytest.raises(RigConfigError, match=r"axis\.bore: unit must be 'mm'"):
+        load_rig_config(p)
+
+
+def test_out_of_range(tmp_path, repo):
+    p = _write(tmp_path, repo, lambda d: d["axis"]["supply_pressure"].update(value=50.0))
+    with pytest.raises(RigConfigError, match=r"axis\.supply_pressure: 50.0 bar outside"):
+        load_rig_config(p)
+
+
+def test_missing_source(tmp_path, repo):
+    p = _write(tmp_path, repo, lambda d: d["platform"]["rear_coupling_stiffness"].pop("source"))
+    with pytest.raises(RigConfigError, match=r"platform\.rear_coupling_stiffness: missing source"):
+        load_rig_config(p)
+
+
+def test_per_axis_override_validated(tmp_path, repo):
+    p = _write(tmp_path, repo, lambda d: d["per_axis"][2].update(bogus={"value": 1, "unit": "N", "source": "x"}))
+    with pytest.raises(RigConfigError, match=r"per_axis\.2\.bogus: unknown key"):
+        load_rig_config(p)
