@@ -7,7 +7,8 @@ structure is reduced to ONE named parameter, ``rear_coupling_stiffness`` [N/m], 
 linear spring on stroke2 - stroke3 (0 = ideal spherical joints, no coupling), with a small
 structural damping ratio. The strain-free difference is not zero: misaligned joint axes make it
 grow with the extension, misalignment * (stroke2 + stroke3) / 2, zero on the lower stops where
-both axes home, so two independent position loops commanded to the same stroke fight. The load each leg carries is the Table 3-1 mass (25 kg).
+both axes home, so two independent position loops commanded to the same stroke fight.
+The load each leg carries is the Table 3-1 mass (25 kg).
 """
 from __future__ import annotations
 

@@ -89,14 +89,13 @@ class VirtualRig:
         for ax in self.axes:
             ax.now_s = self.t_s
         self.station.scan(self.t_s)
-        k_c = self.platform.coupling_n_per_m
+        k_c, c_c, gamma = self.platform.coupling_n_per_m, self.c_coupling, self.platform.misalignment
         if on_cycle is None:
-            advance(self.P, self.S, self.C, k_c, self.c_coupling, self.platform.misalignment, self.cycles_per_scan, self.substeps,
-                    self.dt_sub)
+            advance(self.P, self.S, self.C, k_c, c_c, gamma, self.cycles_per_scan, self.substeps, self.dt_sub)
             self.t_s += self.scan_s
             return
         for _ in range(self.cycles_per_scan):
-            advance(self.P, self.S, self.C, k_c, self.c_coupling, self.platform.misalignment, 1, self.substeps, self.dt_sub)
+            advance(self.P, self.S, self.C, k_c, c_c, gamma, 1, self.substeps, self.dt_sub)
             self.t_s += self.cycle_s
             on_cycle(self)
 

@@ -53,7 +53,7 @@ def test_rear_sine_together_coupled_vs_uncoupled(repo):
         start_up(rig, 70, axes=(1, 2, 3))
         drive(rig, lambda t: (70, 70, 70), 1.0, record=False)
         s = _sine(rig.t_s)
-        tr = drive(rig, lambda t: (70, s(t), s(t)), 6.0)
+        tr = drive(rig, lambda t, s=s: (70, s(t), s(t)), 6.0)
         late = tr.t_s >= tr.t_s[0] + 2.0
         out[k] = np.abs(tr.actual_m[late, 1:] - tr.nominal_m[late, 1:]).max()
     assert out[0.0] <= 2e-3, out
