@@ -76,3 +76,10 @@ def advance(P, S, C, k_c, c_c, gamma, n_cycles, n_sub, dt_sub):
             s[S_CMD] = c[C_U]
         for _k in range(n_sub):
             physics_substep(P, S, k_c, c_c, gamma, dt_sub)
+
+
+@njit(fastmath=True)
+def physics_only(P, S, k_c, c_c, gamma, n_sub, dt_sub):
+    """Advance only the physics n_sub sub-steps (valve commands as they are); for benchmarks."""
+    for _k in range(n_sub):
+        physics_substep(P, S, k_c, c_c, gamma, dt_sub)
