@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import struct
 
 from .stl.operands import AREA_WORDS, N_TIMERS, Operand, parse_operand
 
@@ -74,10 +75,7 @@ class Memory:
 
     def read_bytes(self, area: str, offset: int, count_words: int) -> bytes:
         """Words as little-endian bytes (low byte first), as the CPX backplane carries them."""
-        out = bytearray()
-        for w in self.read_words(area, offset, count_words):
-            out += bytes((w & 0xFF, w >> 8))
-        return bytes(out)
+        return struct.pack(f"<{count_words}H", *self.read_words(area, offset, count_words))
 
     def write_bytes(self, area: str, offset: int, data: bytes) -> None:
         """Store bytes into words from ``offset``: byte k -> low byte of word k//2 for even k, high for odd.
@@ -87,6 +85,9 @@ class Memory:
         """
         n = (len(data) + 1) // 2
         words = self.read_words(area, offset, n)
+        if not len(data) % 2:  # the common case (a bus cycle, an even datagram): one unpack
+            self.areas[area][offset:offset + n] = struct.unpack(f"<{n}H", data)
+            return
         for k, b in enumerate(data):
             w = words[k >> 1]
             words[k >> 1] = (w & 0xFF00 | b) if k % 2 == 0 else (w & 0x00FF | b << 8)

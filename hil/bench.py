@@ -1,0 +1,244 @@
+"""One lock-step run on simulated time: sender frames -> wire -> emulated CPX -> CMAX slots -> platform.
+
+The scheduler owns time. Each PLC scan (2 ms by default) it hands the wire the frames whose
+send time has come (10 ms apart), delivers what has arrived to CFM 2's datagram queue, runs the
+rig for one scan (station scan, then the CMAX control cycles and physics sub-steps of that scan)
+and records the whole state. Nothing reaches around the PLC: the only path from a frame to an
+axis is the program's OW130-style word. The same inputs and seed give the same run bit for bit.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .axis import layout as L
+from .axis.fhpp import S_ACK, S_REF
+from .cueing.frame import FrameLayout, load_layout
+from .recorder import Recorder, bench_channels
+from .rig import VirtualRig
+from .wire import Wire, WireFaults
+
+PA_PER_BAR = 1e5
+#: the PLC words of each slot the recorder reads: the masked stroke register and the setpoint word
+STROKE_REGISTERS = (106, 107, 108)
+
+
+@dataclass(frozen=True)
+class RunFaults:
+    """Faults injected into one run (times in s of the lap clock, i.e. from the first frame)."""
+
+    wire: WireFaults = WireFaults()
+    stall_at_s: float | None = None      # the sender stops sending for stall_ms
+    stall_ms: float = 0.0
+    supply_drop_at_s: float | None = None
+    supply_bar: float = 2.0              # gauge, below the CMAX's 3.0 bar minimum (PNU 1141)
+    encoder_fault_at_s: float | None = None
+    encoder_axis: int = 1
+
+    def describe(self) -> dict:
+        """The switched-on faults, for the report's metadata."""
+        out = {}
+        w = self.wire
+        for k in ("loss", "duplicate", "reorder", "delay_s", "jitter_s"):
+            if getattr(w, k):
+                out[f"wire.{k}"] = getattr(w, k)
+        if self.stall_at_s is not None:
+            out["stall"] = f"{self.stall_ms:g} ms at {self.stall_at_s:g} s"
+        if self.supply_drop_at_s is not None:
+            out["supply_drop"] = f"{self.supply_bar:g} bar at {self.supply_drop_at_s:g} s"
+        if self.encoder_fault_at_s is not None:
+            out["encoder_fault"] = f"axis {self.encoder_axis} at {self.encoder_fault_at_s:g} s"
+        return out
+
+
+@dataclass
+class BenchRun:
+    """The outcome of one run: the recording and the counts of every frame."""
+
+    recording: Recorder
+    counts: dict
+    startup_s: float
+    lap_start_s: float
+    lap_end_s: float
+    driven_axes: tuple
+    metadata: dict = field(default_factory=dict)
+
+
+class StartupError(RuntimeError):
+    """The PLC program did not bring its axes up within the limit."""
+
+
+def driven_axes(rig: VirtualRig) -> tuple[int, ...]:
+    """Axes 1..3 whose ENABLE bit the program has set (the ones it sets up and drives)."""
+    mem = rig.station.memory
+    return tuple(k for k in (1, 2, 3) if mem.areas["O"][rig.station.slot_word(k)] & 1)
+
+
+def _started(rig: VirtualRig, axes) -> bool:
+    return bool(axes) and all(rig.axes[a - 1].status_word >> S_REF & 1 and rig.axes[a - 1].status_word >> S_ACK & 1
+                              for a in axes)
+
+
+def start_up(rig: VirtualRig, limit_s: float = 15.0) -> float:
+    """Scan with no frames until every driven axis is referenced and has acknowledged START [s]."""
+    t0 = rig.t_s
+    while True:
+        rig.step_scan()
+        if rig.t_s - t0 > 0.05 and _started(rig, driven_axes(rig)):
+            return rig.t_s - t0
+        if rig.t_s - t0 > limit_s:
+            raise StartupError(f"start-up not complete after {limit_s:g} s: axes {driven_axes(rig)} "
+                               f"status {[hex(a.status_word) for a in rig.axes]}")
+
+
+class _Tape:
+    """Per-scan snapshots in preallocated arrays (cheap per tick), turned into channels at the end."""
+
+    def __init__(self, n: int):
+        self.n = 0
+        self.t = np.zeros(n)
+        self.S = np.zeros((n, 3, L.N_S))
+        self.C = np.zeros((n, 3, L.N_C))
+        self.words = np.zeros((n, 9), dtype=np.int64)   # R106..R108, setpoint words, status words
+        self.cmd = np.zeros((n, 6))                     # commanded strokes, pose (roll, pitch, heave)
+        self.counters = np.zeros((n, 3), dtype=np.int64)
+
+    def grow(self):
+        for name in ("t", "S", "C", "words", "cmd", "counters"):
+            a = getattr(self, name)
+            setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
+
+
+def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFaults(),
+                 layout: FrameLayout | None = None, settle_s: float = 1.0, startup_limit_s: float = 15.0,
+                 progress=None, expected_frames: int | None = None) -> BenchRun:
+    """Run the rig with a frame sequence (objects with t_s, pose, strokes, frame_bytes) [s, mm].
+
+    The rig first starts up with no frames (the program's P1); the first frame is then sent
+    at ``lap_start_s``. After the last frame the run goes on for ``settle_s``. ``progress``,
+    if given, is called with the fraction done (0..1) now and then.
+    """
+    layout = layout or load_layout()
+    wire = Wire(faults.wire)
+    startup_s = start_up(rig, startup_limit_s)
+    axes = driven_axes(rig)
+    lap_start = rig.t_s
+    frames = list(frames)
+    n_frames = expected_frames or len(frames)
+    lap_len = (frames[-1].t_s - frames[0].t_s) if frames else 0.0
+    tape = _Tape(int((lap_len + settle_s) / rig.scan_s) + 16)
+    receiver = rig.station.receiver
+    mem = rig.station.memory
+    R, O = mem.areas["R"], mem.areas["O"]
+    setpoint_words = [rig.station.slot_word(k) + 2 for k in (1, 2, 3)]
+    t_first = frames[0].t_s if frames else 0.0
+    k_frame, refused, stalled, generated = 0, np.zeros(3, dtype=np.int64), 0, 0
+    cmd = np.array([70.0, 70.0, 70.0, 0.0, 0.0, 0.0])
+    field_names = [f"stroke{k}_mm" for k in (1, 2, 3)]
+    events = {"supply": faults.supply_drop_at_s, "encoder": faults.encoder_fault_at_s}
+    end_t = None
+    last_report = -1.0
+    while True:
+        lap_t = rig.t_s - lap_start
+        # sender: every frame whose time has come
+        while k_frame < len(frames) and frames[k_frame].t_s - t_first <= lap_t + 1e-9:
+            fr = frames[k_frame]
+            k_frame += 1
+            generated += 1
+            ft = fr.t_s - t_first
+            if faults.stall_at_s is not None and faults.stall_at_s <= ft < faults.stall_at_s + faults.stall_ms / 1e3:
+                stalled += 1
+                continue
+            cmd[:3] = fr.strokes
+            cmd[3:] = (fr.pose[1], fr.pose[2], fr.pose[0]) if len(fr.pose) == 3 else 0.0
+            wire.send(lap_t, fr.frame_bytes)
+        for data in wire.deliver(lap_t):
+            receiver.push(data)
+            try:
+                vals = layout.decode(data)
+            except ValueError:
+                continue
+            for i, name in enumerate(field_names):
+                if name in vals and not 10 <= vals[name] & 0xFF <= 130:
+                    refused[i] += 1
+        for name, at in events.items():
+            if at is not None and lap_t >= at:
+                if name == "supply":
+                    rig.set_supply_pressure(faults.supply_bar)
+                else:
+                    rig.inject_encoder_fault(faults.encoder_axis)
+                events[name] = None
+        rig.step_scan()
+        # record
+        if tape.n == len(tape.t):
+            tape.grow()
+        j = tape.n
+        tape.t[j] = rig.t_s
+        tape.S[j] = rig.S
+        tape.C[j] = rig.C
+        w = tape.words[j]
+        w[0], w[1], w[2] = R[106], R[107], R[108]
+        w[3], w[4], w[5] = O[setpoint_words[0]], O[setpoint_words[1]], O[setpoint_words[2]]
+        w[6], w[7], w[8] = rig.axes[0].status_word, rig.axes[1].status_word, rig.axes[2].status_word
+        tape.cmd[j] = cmd
+        tape.counters[j] = (receiver.stats.received, wire.stats.lost, refused.sum())
+        tape.n += 1
+        if progress and lap_t - last_report >= 1.0:
+            last_report = lap_t
+            progress(min(1.0, lap_t / max(lap_len + settle_s, 1e-9)))
+        if k_frame >= len(frames) and end_t is None:
+            end_t = lap_t
+        if end_t is not None and lap_t >= end_t + settle_s:
+            break
+    # frames still in flight at the end are delivered nowhere: count them as lost to the run
+    wire.deliver(math.inf)
+    s = wire.stats
+    counts = {
+        "frames_generated": generated, "frames_stalled": stalled, "frames_sent": s.sent,
+        "frames_received": s.delivered_unique, "frames_lost": s.lost, "datagrams_delivered": s.delivered,
+        "datagrams_duplicated": s.duplicated, "datagrams_reordered": s.reordered,
+        "datagrams_superseded": receiver.stats.superseded, "datagrams_copied": rig.station.udp.stats.copied,
+        "refused_by_window": [int(v) for v in refused], "frames_expected": n_frames,
+    }
+    rec = _recording(tape, rig)
+    meta = {"startup_s": startup_s, "lap_start_s": lap_start, "driven_axes": list(axes),
+            "scan_s": rig.scan_s, "faults": faults.describe()}
+    return BenchRun(rec, counts, startup_s, lap_start, lap_start + (end_t or 0.0), axes, meta)
+
+
+def _recording(tape: _Tape, rig: VirtualRig) -> Recorder:
+    """Channels (units in the names' conventions of hil.recorder) from the tape."""
+    n = tape.n
+    extra = {f"a{k}.{name}": u for k in (1, 2, 3) for name, u in
+             (("target_mm", "mm"), ("piston_mm", "mm"), ("mode", "1"), ("switches", "1"), ("spool", "1"))}
+    rec = Recorder(bench_channels(3, extra=extra), capacity=max(n, 1), metadata={"time_base": "PLC scan"})
+    S, C, W = tape.S[:n], tape.C[:n], tape.words[:n]
+    patm = rig.P[:, L.P_PATM]
+    cols = {"t_s": tape.t[:n]}
+    for i in range(3):
+        k = i + 1
+        cols[f"a{k}.stroke_cmd_mm"] = tape.cmd[:n, i]
+        cols[f"a{k}.frame_byte"] = W[:, i].astype(float)
+        cols[f"a{k}.setpoint_word"] = W[:, 3 + i].astype(float)
+        cols[f"a{k}.nominal_mm"] = C[:, i, L.C_XN] * 1e3
+        cols[f"a{k}.actual_mm"] = C[:, i, L.C_XM] * 1e3
+        cols[f"a{k}.target_mm"] = C[:, i, L.C_TARGET] * 1e3
+        cols[f"a{k}.piston_mm"] = S[:, i, L.S_X] * 1e3
+        cols[f"a{k}.p1_bar"] = (S[:, i, L.S_P1] - patm[i]) / PA_PER_BAR
+        cols[f"a{k}.p2_bar"] = (S[:, i, L.S_P2] - patm[i]) / PA_PER_BAR
+        cols[f"a{k}.scon"] = (W[:, 6 + i] & 0xFF).astype(float)
+        cols[f"a{k}.spos"] = (W[:, 6 + i] >> 8 & 0xFF).astype(float)
+        cols[f"a{k}.mode"] = C[:, i, L.C_MODE]
+        cols[f"a{k}.switches"] = C[:, i, L.C_SWITCHES]
+        cols[f"a{k}.spool"] = S[:, i, L.S_SPOOL]
+    cols["pose.roll_rad"] = tape.cmd[:n, 3]
+    cols["pose.pitch_rad"] = tape.cmd[:n, 4]
+    cols["pose.heave_m"] = tape.cmd[:n, 5]
+    cols["plc.frames_received"] = tape.counters[:n, 0].astype(float)
+    cols["plc.frames_refused"] = tape.counters[:n, 2].astype(float)
+    block = np.column_stack([cols.get(name, np.full(n, np.nan)) for name in rec.channels])
+    rec.extend(block)
+    return rec
