@@ -52,8 +52,7 @@ def test_step_70_to_10_settles(repo, tmp_path, axis):
 
 @pytest.mark.parametrize("key,factor", [
     ("dead_volume", 0.7), ("dead_volume", 1.3),
-    pytest.param("friction", 0.7, marks=pytest.mark.xfail(
-        reason="known gap: at -30 % friction the tracking error reaches ~1.13 mm > 1 mm", strict=False)),
+    ("friction", 0.7),
     ("friction", 1.3)])
 def test_step_robust(repo, tmp_path, key, factor):
     from hil.rig_config import load_rig_config
