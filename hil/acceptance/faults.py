@@ -1,0 +1,66 @@
+"""What the as-built program did under each injected fault, read off the recording (report findings)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..bench import BenchRun, RunFaults
+
+
+def _window(run: BenchRun, start_s: float, length_s: float) -> np.ndarray:
+    t = run.recording.t - run.lap_start_s
+    return (t >= start_s) & (t < start_s + length_s)
+
+
+def fault_findings(run: BenchRun, faults: RunFaults) -> list[str]:
+    """One sentence per injected fault: what the PLC program and the axes did (from the recording)."""
+    rec, c = run.recording, run.counts
+    out: list[str] = []
+    axes = run.driven_axes
+    w = faults.wire
+    if w.loss:
+        held = 0.0
+        word = rec["a1.setpoint_word"]
+        changes = np.flatnonzero(np.diff(word) != 0)
+        if len(changes) > 1:
+            held = float(np.diff(rec.t[changes]).max())
+        out.append(f"loss {w.loss:.0%}: {c['frames_lost']} of {c['frames_sent']} frames lost; the program has "
+                   f"no frame counter, so OW130 simply holds the last accepted stroke until the next frame "
+                   f"(longest hold of the setpoint {held * 1e3:.0f} ms).")
+    if w.duplicate:
+        out.append(f"duplication {w.duplicate:.0%}: {c['datagrams_duplicated']} extra copies; CFM 2 keeps the "
+                   f"newest datagram per call ({c['datagrams_superseded']} superseded), so a copy of the same "
+                   "frame changes nothing.")
+    if w.reorder:
+        out.append(f"reordering {w.reorder:.0%}: {c['datagrams_reordered']} datagrams overtaken; the program "
+                   "has no sequence number, so a late old frame is applied as if new and the setpoint "
+                   "steps back for one frame period.")
+    if w.delay_s or w.jitter_s:
+        out.append(f"delay {w.delay_s * 1e3:g} ms + jitter up to {w.jitter_s * 1e3:g} ms: the setpoint lags the "
+                   "sender by that much; the program cannot see it.")
+    if faults.stall_at_s is not None:
+        sel = _window(run, faults.stall_at_s + 0.02, faults.stall_ms / 1e3 - 0.02)
+        words = rec["a1.setpoint_word"][sel]
+        constant = bool(len(words)) and bool(np.all(words == words[0]))
+        out.append(f"sender stall {faults.stall_ms:g} ms at {faults.stall_at_s:g} s ({c['frames_stalled']} frames "
+                   f"not sent): the as-built program has no watchdog, so it "
+                   f"{'held the last setpoint' if constant else 'did not hold a constant setpoint'} "
+                   f"({int(words[0]) / 100 if len(words) else float('nan'):.2f} mm) for the whole stall; "
+                   "the axes stay where they were.")
+    if faults.supply_drop_at_s is not None:
+        after = run.recording.t - run.lap_start_s >= faults.supply_drop_at_s
+        faulted = [k for k in axes if np.any((rec[f"a{k}.scon"][after].astype(int) >> 3) & 1)]
+        out.append(f"supply drop to {faults.supply_bar:g} bar at {faults.supply_drop_at_s:g} s: below the "
+                   f"CMAX's 3.0 bar minimum (PNU 1141); FAULT raised on axes {faulted or 'none'}. Appendix C "
+                   "does not watch FAULT after start-up, keeps writing OW130 and never sends RESET.")
+    if faults.encoder_fault_at_s is not None:
+        k = faults.encoder_axis
+        after = run.recording.t - run.lap_start_s >= faults.encoder_fault_at_s
+        f = bool(np.any((rec[f"a{k}.scon"][after].astype(int) >> 3) & 1))
+        out.append(f"encoder fault on axis {k} at {faults.encoder_fault_at_s:g} s: the CMAX "
+                   f"{'raised' if f else 'did not raise'} FAULT; the program does not react to it.")
+    if out:
+        inside = all(rec[f"a{k}.actual_mm"].min() >= 10.0 - 1e-9 and rec[f"a{k}.actual_mm"].max() <= 130.0 + 1e-9
+                     for k in axes)
+        out.append("the platform stayed inside the software end positions 10..130 mm throughout" if inside
+                   else "the platform LEFT the software end positions 10..130 mm")
+    return out

@@ -1,0 +1,105 @@
+"""Step-response acceptance through the sender path: frames carrying the step -> PLC -> axis.
+
+The seed's Figs 3-9..3-11: each axis alone, 10 -> 70 mm with the Table 3-1 parameters, enters
+and stays within 1 mm at 1.4 s, stops short by 0.78 / 0.84 / 0.81 mm, its transient stays inside
+1 mm of the nominal profile, and it neither overshoots nor oscillates after MC.
+"""
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..axis.fhpp import S_MC
+from ..axis.measure import single_axis_program
+from ..bench import BenchRun, RunFaults, run_lockstep
+from ..cueing.frame import FrameLayout, load_layout
+from ..cueing.source import Frame
+from ..rig import DEFAULT_RIG, VirtualRig
+from . import signals
+from .measurement import TestResult
+
+REPO = Path(__file__).resolve().parents[2]
+APPENDIX_C = REPO / "fixtures" / "plc" / "appendix_c.awl"
+THREE_AXIS = REPO / "fixtures" / "plc" / "three_axis.awl"
+FRAME_S = 0.010
+BAND_MM = 1.0
+T_IN_S = (1.1, 1.7)
+SEED_FINAL_MM = {1: 69.21 - 69.99, 2: 69.15 - 69.99, 3: 69.18 - 69.99}
+SRC_T = "issue 3 / seed Fig 3-9..3-11: response 1.4 s +- 0.3 s"
+SRC_FINAL = "seed Fig 3-9..3-11: final error within 1 mm and short of the target (-0.78/-0.84/-0.81 mm)"
+SRC_TRACK = "seed 3.3 / Table 3-1: transient inside the 1.0 mm tolerance of nominal"
+SRC_OVER = "issue 3: no overshoot past the 1 mm band after first entry"
+SRC_OSC = "issue 3: no sustained oscillation after MC (at most one encoder count either way)"
+
+
+def step_frames(layout: FrameLayout, s_from: int, s_to: int, settle_s: float, hold_s: float) -> list[Frame]:
+    """Frames every 10 ms: all strokes at s_from for settle_s, then at s_to for hold_s [mm, s]."""
+    out = []
+    n1, n2 = int(round(settle_s / FRAME_S)), int(round(hold_s / FRAME_S))
+    for k in range(n1 + n2):
+        s = s_from if k < n1 else s_to
+        vals = {"stroke1_mm": s, "stroke2_mm": s, "stroke3_mm": s, "roll_mrad": 0, "pitch_mrad": 0, "heave_mm": 0}
+        data = layout.encode({f: v for f, v in vals.items() if f in layout.fields})
+        out.append(Frame(k * FRAME_S, (0.0, 0.0, 0.0), (s, s, s), data, "step"))
+    return out
+
+
+def step_rig(axis: int, rig_yaml: str | Path = DEFAULT_RIG, program: str | Path | None = None,
+             coupling: float | None = None, axis_overrides: dict | None = None) -> VirtualRig:
+    """A rig for a step on one axis alone: Appendix C for axis 1, a one-axis variant for 2 or 3.
+
+    For a rear axis alone the structure coupling is switched off (chapter 3 tested each axis on
+    its own; a passive partner dragged through the coupling is not that test).
+    """
+    if program is None and axis != 1:
+        tmp = Path(tempfile.mkdtemp(prefix="hil-step-"))
+        program = tmp / f"axis{axis}.awl"
+        program.write_text(single_axis_program(THREE_AXIS.read_text(), axis))
+        coupling = 0.0 if coupling is None else coupling
+    return VirtualRig.from_files(program or APPENDIX_C, rig_yaml, coupling=coupling, axis_overrides=axis_overrides)
+
+
+def step_measurements(run: BenchRun, axis: int, s_from: int, s_to: int, t_step: float) -> TestResult:
+    """Measure a step on one axis commanded at t_step (absolute run time, s) towards s_to mm."""
+    rec = run.recording
+    a = f"a{axis}"
+    sel = rec.t >= t_step
+    t = rec.t[sel] - t_step
+    x, xn = rec[f"{a}.actual_mm"][sel], rec[f"{a}.nominal_mm"][sel]
+    res = TestResult(f"step {s_from} -> {s_to} mm, axis {axis}", metadata=dict(run.metadata, counts=run.counts))
+    t_in = signals.enter_and_stay_time(t, x, float(s_to), BAND_MM)
+    final = float(x[-1] - s_to)
+    if s_to > s_from:
+        res.measure(f"{a}.time_in_band_s", t_in, "s", *T_IN_S, SRC_T)
+        res.measure(f"{a}.final_error_mm", final, "mm", -BAND_MM, -0.01, SRC_FINAL)
+    else:  # the seed shows no reverse step: settling inside the tolerance is the criterion
+        res.measure(f"{a}.time_in_band_s", t_in, "s", None, 2.5, "issue 3: reverse step, report its figures")
+        res.measure(f"{a}.final_error_mm", final, "mm", -BAND_MM, BAND_MM, SRC_FINAL)
+    res.measure(f"{a}.seed_final_error_mm", SEED_FINAL_MM[axis], "mm", informational=True)
+    track = float(np.abs(x - xn).max())
+    if s_to > s_from:
+        res.measure(f"{a}.tracking_max_mm", track, "mm", None, BAND_MM, SRC_TRACK)
+    else:
+        res.measure(f"{a}.tracking_max_mm", track, "mm", informational=True)
+    res.measure(f"{a}.overshoot_after_entry_mm", signals.overshoot_beyond_band(t, x, float(s_to), BAND_MM), "mm",
+                None, 0.0, SRC_OVER)
+    mc = (rec[f"{a}.spos"][sel].astype(np.int64) >> (S_MC - 8)) & 1
+    after = np.flatnonzero(mc.astype(bool) & (t > 0.05))
+    osc = float(np.ptp(x[after[0]:])) if len(after) else float("nan")
+    res.measure(f"{a}.oscillation_after_mc_mm", osc, "mm", None, 0.02, SRC_OSC)
+    res.measure(f"{a}.nominal_final_mm", float(xn[-1]), "mm", informational=True)
+    return res
+
+
+def run_step(axis: int = 1, s_from: int = 10, s_to: int = 70, rig_yaml: str | Path = DEFAULT_RIG,
+             program: str | Path | None = None, settle_s: float = 1.5, hold_s: float = 4.0,
+             faults: RunFaults = RunFaults(), coupling: float | None = None,
+             axis_overrides: dict | None = None) -> tuple[BenchRun, TestResult]:
+    """Run and measure a step on one axis through frames, the PLC program and the simulated axis."""
+    layout = load_layout()
+    rig = step_rig(axis, rig_yaml, program, coupling, axis_overrides)
+    run = run_lockstep(rig, step_frames(layout, s_from, s_to, settle_s, hold_s), faults, layout, settle_s=0.0)
+    t_step = run.lap_start_s + settle_s
+    return run, step_measurements(run, axis, s_from, s_to, t_step)
