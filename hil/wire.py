@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from plc_emulator.net.receive import ReceiveStats, take_newest
+
 
 @dataclass(frozen=True)
 class WireFaults:
@@ -102,3 +104,24 @@ class Wire:
     def in_flight(self) -> int:
         """Distinct datagrams sent but not yet delivered (nor lost)."""
         return self.stats.sent - self.stats.lost - self.stats.delivered_unique
+
+
+class FaultyReceiver:
+    """A CFM 2 datagram source that passes a real socket's datagrams through a faulty :class:`Wire`.
+
+    For real-time runs (``hil rig`` with fault options): every datagram drained from ``inner``
+    is put on the wire at ``clock()``; what has arrived is handed out newest-first as CFM 2 expects.
+    """
+
+    def __init__(self, inner, faults: WireFaults, clock):
+        self.inner, self.wire, self.clock = inner, Wire(faults), clock
+        self.stats = ReceiveStats()
+
+    def poll(self) -> bytes | None:
+        """The newest datagram that has arrived through the wire, or None."""
+        now = self.clock()
+        for d in self.inner.drain():
+            self.wire.send(now, d)
+        got = self.wire.deliver(now)
+        self.stats.received += len(got)
+        return take_newest(got, self.stats)

@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     for k in range(1, min(args.loopback, len(station.slots)) + 1):
         station.plug(k, LoopbackModule(keep_history=False))
-    loop = RealtimeLoop(station, args.scan_ms / 1000.0, [easyip])
+    loop = RealtimeLoop(station.scan, args.scan_ms / 1000.0, [easyip])
     signal.signal(signal.SIGINT, lambda *_: loop.stop())
     signal.signal(signal.SIGTERM, lambda *_: loop.stop())
     print(f"plc_emulator: {args.program} | frames udp://{args.bind}:{receiver.port} | "

@@ -18,14 +18,14 @@ class RealtimeStats:
 
 
 class RealtimeLoop:
-    """Paces ``station.scan`` to ``period_s`` on the monotonic clock; no drift, overruns counted.
+    """Paces ``step(t_s)`` (e.g. a station scan) to ``period_s`` on the monotonic clock; overruns counted.
 
     ``clock`` and ``wait`` are injectable; ``wait(fds, timeout_s)`` returns the ready file objects.
     """
 
-    def __init__(self, station, period_s: float, servers=(), clock: Callable[[], float] = time.monotonic,
-                 wait=None):
-        self.station, self.period_s, self.servers = station, period_s, list(servers)
+    def __init__(self, step: Callable[[float], None], period_s: float, servers=(),
+                 clock: Callable[[], float] = time.monotonic, wait=None):
+        self.step, self.period_s, self.servers = step, period_s, list(servers)
         self.clock = clock
         self.wait = wait or (lambda fds, timeout: select.select(fds, [], [], timeout)[0])
         self.stats = RealtimeStats()
@@ -51,7 +51,7 @@ class RealtimeLoop:
             t = now - t0
             if t >= duration_s:
                 break
-            self.station.scan(t)
+            self.step(t)
             self.stats.scans += 1
             late = now - deadline
             self.stats.max_late_s = max(self.stats.max_late_s, late)

@@ -22,6 +22,15 @@ class ReceiveStats:
     delivered: int = 0    # handed to CFM 2
 
 
+def take_newest(datagrams: list[bytes], stats: ReceiveStats) -> bytes | None:
+    """The rule of this module: the newest of ``datagrams`` is used, the others are counted superseded."""
+    if not datagrams:
+        return None
+    stats.superseded += len(datagrams) - 1
+    stats.delivered += 1
+    return datagrams[-1]
+
+
 class QueueReceiver:
     """In-memory datagram queue holding the exact bytes a socket would carry (lock-step mode)."""
 
@@ -36,13 +45,9 @@ class QueueReceiver:
 
     def poll(self) -> bytes | None:
         """The newest datagram since the last poll, or None; older ones are counted superseded."""
-        if not self._queue:
-            return None
-        newest = self._queue[-1]
-        self.stats.superseded += len(self._queue) - 1
+        got = list(self._queue)
         self._queue.clear()
-        self.stats.delivered += 1
-        return newest
+        return take_newest(got, self.stats)
 
 
 class UdpReceiver:
@@ -56,24 +61,22 @@ class UdpReceiver:
         self.sock.setblocking(False)
         self.port = self.sock.getsockname()[1]
 
-    def poll(self) -> bytes | None:
-        """Drain the socket; return the newest datagram or None, counting the older ones superseded."""
-        newest = None
-        n = 0
+    def drain(self) -> list[bytes]:
+        """Every datagram waiting on the socket, oldest first (counted as received)."""
+        out = []
         while True:
             try:
-                data = self.sock.recv(MAX_DATAGRAM)
+                out.append(self.sock.recv(MAX_DATAGRAM))
             except (BlockingIOError, InterruptedError):
                 break
             except OSError:  # e.g. ICMP port unreachable reported on a connected peer; not data
                 break
-            newest, n = data, n + 1
-        if n == 0:
-            return None
-        self.stats.received += n
-        self.stats.superseded += n - 1
-        self.stats.delivered += 1
-        return newest
+        self.stats.received += len(out)
+        return out
+
+    def poll(self) -> bytes | None:
+        """Drain the socket; return the newest datagram or None, counting the older ones superseded."""
+        return take_newest(self.drain(), self.stats)
 
     def fileno(self) -> int:
         """The socket's file descriptor (for select)."""
