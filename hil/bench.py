@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .axis import layout as L
-from .axis.fhpp import S_ACK, S_REF
+from .axis.fhpp import S_ACK, S_MC, S_REF
 from .cueing.frame import FrameLayout, load_layout
 from .recorder import Recorder, bench_channels
 from .rig import VirtualRig
@@ -78,12 +78,13 @@ def driven_axes(rig: VirtualRig) -> tuple[int, ...]:
 
 
 def _started(rig: VirtualRig, axes) -> bool:
-    return bool(axes) and all(rig.axes[a - 1].status_word >> S_REF & 1 and rig.axes[a - 1].status_word >> S_ACK & 1
-                              for a in axes)
+    ready = 1 << S_REF | 1 << S_ACK | 1 << S_MC
+    return bool(axes) and all(rig.axes[a - 1].status_word & ready == ready for a in axes)
 
 
 def start_up(rig: VirtualRig, limit_s: float = 15.0) -> float:
-    """Scan with no frames until every driven axis is referenced and has acknowledged START [s]."""
+    """Scan with no frames until every driven axis is referenced, has acknowledged START and is at
+    its start-up setpoint (MC) [s]: the moment a sender may start."""
     t0 = rig.t_s
     while True:
         rig.step_scan()

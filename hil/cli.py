@@ -8,6 +8,7 @@ import sys
 #: modules that define ``register(subparsers)``; each adds its own subcommands
 COMMAND_MODULES = [
     "hil.cueing.commands",
+    "hil.bench_commands",
 ]
 
 

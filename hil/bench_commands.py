@@ -1,0 +1,168 @@
+"""CLI subcommands of the bench: `hil rig`, `hil step-test`, `hil lap`, `hil bench` (exit 0 PASS, 1 FAIL, 2 bad input)."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
+REPO = Path(__file__).resolve().parent.parent
+PROGRAMS = {"2dof": REPO / "fixtures" / "plc" / "appendix_c.awl", "3dof": REPO / "fixtures" / "plc" / "three_axis.awl"}
+DEFAULT_CUEING = {"2dof": "2dof", "3dof": "appendix-d"}
+LAP_HELP = ("'synthetic' (the project's generated lap), a Codemasters capture (.f32le or .npz, e.g. "
+            "../shared/telemetry/dr2_noorinbee/raw/dr2_r5turbo_noorinbee_final.npz) or a CSV in physical units")
+
+
+def _fail(msg: str) -> int:
+    print(f"hil: error: {msg}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def add_fault_options(p: argparse.ArgumentParser, wire: bool = True) -> None:
+    """Fault-injection options shared by `hil lap` and `hil rig`."""
+    g = p.add_argument_group("fault injection")
+    if wire:
+        g.add_argument("--loss", type=float, default=0.0, metavar="P", help="datagram loss probability 0..1")
+        g.add_argument("--duplicate", type=float, default=0.0, metavar="P", help="duplication probability 0..1")
+        g.add_argument("--reorder", type=float, default=0.0, metavar="P",
+                       help="probability a datagram is held back 15 ms and overtaken")
+        g.add_argument("--delay-ms", type=float, default=0.0, help="fixed extra latency [ms]")
+        g.add_argument("--jitter-ms", type=float, default=0.0, help="uniform random extra latency 0..N [ms]")
+        g.add_argument("--seed", type=int, default=0, help="seed of the fault generator (runs are repeatable)")
+    g.add_argument("--stall-at", type=float, default=None, metavar="S", help="sender stall starts at S s of the lap")
+    g.add_argument("--stall-ms", type=float, default=0.0, help="length of the sender stall [ms]")
+    g.add_argument("--supply-drop-at", type=float, default=None, metavar="S", help="supply pressure drops at S s")
+    g.add_argument("--supply-bar", type=float, default=2.0, help="supply pressure after the drop [bar gauge]")
+    g.add_argument("--encoder-fault-at", type=float, default=None, metavar="S", help="encoder fails at S s")
+    g.add_argument("--encoder-axis", type=int, default=1, choices=(1, 2, 3), help="axis whose encoder fails")
+
+
+def faults_from(args):
+    """RunFaults from parsed fault options; ValueError names the bad option."""
+    from .bench import RunFaults
+    from .wire import WireFaults
+    wire = WireFaults(loss=args.loss, duplicate=args.duplicate, reorder=args.reorder, delay_s=args.delay_ms / 1e3,
+                      jitter_s=args.jitter_ms / 1e3, seed=args.seed) if hasattr(args, "loss") else WireFaults()
+    if args.stall_ms < 0 or args.stall_ms > 60_000:
+        raise ValueError(f"--stall-ms {args.stall_ms} must be within 0..60000")
+    if not 0.0 <= args.supply_bar <= 10.0:
+        raise ValueError(f"--supply-bar {args.supply_bar} must be within 0..10 bar")
+    return RunFaults(wire, args.stall_at, args.stall_ms, args.supply_drop_at, args.supply_bar,
+                     args.encoder_fault_at, args.encoder_axis)
+
+
+def _print_result(result, files) -> int:
+    from .acceptance import render_table
+    print(render_table(result))
+    for line in result.metadata.get("findings", []):
+        print(f"finding: {line}")
+    print(f"report: {files.html}")
+    return result.exit_code
+
+
+# --- hil step-test ---------------------------------------------------------------------------
+def cmd_step_test(args) -> int:
+    """Step-response acceptance of one axis through frames, the PLC program and the axis."""
+    from .acceptance.step import run_step
+    from .report import write_report
+    from .rig_config import RigConfigError
+    if not (0 <= args.from_mm <= 255 and 0 <= args.to_mm <= 255) or args.from_mm == args.to_mm:
+        return _fail(f"--from {args.from_mm} / --to {args.to_mm}: two different strokes 0..255 mm are needed")
+    try:
+        run, result = run_step(args.axis, args.from_mm, args.to_mm, args.rig)
+    except (RigConfigError, ValueError, OSError) as exc:
+        return _fail(str(exc))
+    files = write_report(result, run.recording, Path(args.report), kind="step", save_recording=True)
+    return _print_result(result, files)
+
+
+# --- hil lap ---------------------------------------------------------------------------------
+def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None, faults=None,
+            coupling: float | None = None, duration_s: float | None = None, progress: bool = True):
+    """Run one lap on the virtual rig in lock-step and measure it; returns (BenchRun, TestResult)."""
+    from .acceptance.faults import fault_findings
+    from .acceptance.lap import lap_measurements
+    from .bench import RunFaults, run_lockstep
+    from .cueing.source import FrameSource
+    from .cueing.telemetry import load_lap
+    from .progress import ProgressBar
+    from .rig import VirtualRig
+    faults = faults or RunFaults()
+    mode = cueing or DEFAULT_CUEING[platform]
+    stream = load_lap(lap)
+    if duration_s is not None:
+        stream = head(stream, duration_s)
+    source = FrameSource(stream, mode)
+    rig = VirtualRig.from_files(program or PROGRAMS[platform], rig_yaml, platform=platform, coupling=coupling)
+    frames = list(source)
+    with ProgressBar(100, f"lap {Path(str(lap)).name} {mode}/{platform}", enabled=None if progress else False) as bar:
+        run = run_lockstep(rig, frames, faults, source.layout, progress=lambda f: bar.update(int(100 * f)))
+    run.metadata.update(lap=str(lap), cueing=mode, platform=platform, program=str(program or PROGRAMS[platform]),
+                        coupling_n_per_m=rig.platform.coupling_n_per_m, telemetry_counts=dict(stream.counts))
+    result = lap_measurements(run, f"live lap {Path(str(lap)).name} ({mode}, {platform})", fault_findings(run, faults))
+    if platform == "3dof":
+        osc = [m for m in result.measurements if m.name.endswith("rear_oscillation_p2p_mm")]
+        if any(m.outcome == "FAIL" for m in osc):
+            result.metadata["findings"].append(
+                "rear-pair instability (seed 6.2): with independent CMAX loops on actuators 2 and 3 the "
+                "over-constrained platform makes them fight; peak-to-peak tracking oscillation "
+                + ", ".join(f"{m.name.split('.')[0]} {m.value:.2f} mm" for m in osc))
+    return run, result
+
+
+def head(stream, seconds: float):
+    """The first ``seconds`` of a telemetry stream (a shorter lap)."""
+    import dataclasses
+    n = max(1, int(round(seconds / 0.01)))
+    cut = {f.name: getattr(stream, f.name)[:n] for f in dataclasses.fields(stream)
+           if f.name in ("t_s", "f_mps2", "angles_rad", "rates_radps", "raw") and getattr(stream, f.name) is not None}
+    return dataclasses.replace(stream, **cut)
+
+
+def cmd_lap(args) -> int:
+    """Live-lap acceptance on the virtual rig."""
+    from .cueing.errors import CueingError
+    from .report import write_report
+    from .rig_config import RigConfigError
+    try:
+        faults = faults_from(args)
+        run, result = run_lap(args.lap, args.cueing, args.platform, args.rig, args.program, faults,
+                              args.coupling, args.duration)
+    except (CueingError, RigConfigError, ValueError, OSError) as exc:
+        return _fail(str(exc))
+    files = write_report(result, run.recording, Path(args.report), kind="lap", save_recording=True)
+    return _print_result(result, files)
+
+
+def register(sub) -> None:
+    """Add rig, step-test, lap and bench to the `hil` subcommands."""
+    from .rig import DEFAULT_RIG
+    p = sub.add_parser("step-test", help="step-response acceptance of one axis (lock-step)",
+                       description="Frames carrying a step (10 -> 70 mm by default) go through the PLC program "
+                       "to one simulated axis; measured against seed Fig 3-9..3-11 and Table 3-1.")
+    p.add_argument("--axis", type=int, default=1, choices=(1, 2, 3))
+    p.add_argument("--from", dest="from_mm", type=int, default=10, help="start stroke [mm] (default 10)")
+    p.add_argument("--to", dest="to_mm", type=int, default=70, help="target stroke [mm] (default 70)")
+    p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
+    p.add_argument("--report", default="build/hil/step", help="report directory (default build/hil/step)")
+    p.set_defaults(func=cmd_step_test)
+
+    p = sub.add_parser("lap", help="live-lap acceptance on the virtual rig (lock-step)",
+                       description="Replay a whole lap through a cueing mode, the PLC program, three simulated "
+                       "axes and the platform, faster than real time; writes report.json, plots and index.html.")
+    p.add_argument("lap", help=LAP_HELP)
+    p.add_argument("--cueing", default=None, help="appendix-d, 3dof or 2dof (default: 2dof for --platform 2dof, "
+                   "appendix-d for 3dof)")
+    p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"),
+                   help="2dof: front actuator only, rear held (the as-built Appendix C); 3dof: all three")
+    p.add_argument("--program", default=None, help="PLC program (default: appendix_c.awl for 2dof, "
+                   "three_axis.awl for 3dof)")
+    p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
+    p.add_argument("--coupling", type=float, default=None, help="rear-pair coupling [N/m] (default: rig YAML)")
+    p.add_argument("--duration", type=float, default=None, help="use only the first S seconds of the lap")
+    p.add_argument("--report", default="build/hil/lap", help="report directory (default build/hil/lap)")
+    add_fault_options(p)
+    p.set_defaults(func=cmd_lap)
+
+    from .bench_realtime import register_realtime
+    register_realtime(sub)

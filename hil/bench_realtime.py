@@ -1,0 +1,281 @@
+"""Real-time commands: `hil rig` (the virtual rig on real sockets) and `hil bench` (a lap to a real PLC).
+
+`hil rig` paces the same VirtualRig the lock-step runs use to absolute monotonic deadlines, with
+CFM 2 on a real UDP socket and EasyIP on another, so any sender can drive it and any EasyIP
+client can read it. `hil bench` first proves the lap on the virtual rig, then streams it at
+100 Hz to a PLC while reading the CMAX slots back over EasyIP.
+"""
+from __future__ import annotations
+
+import signal
+import struct
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .bench_commands import DEFAULT_CUEING, EXIT_FAIL, LAP_HELP, PROGRAMS, _fail, _print_result, \
+    add_fault_options, faults_from, head, run_lap
+
+SLOT_WORDS = (128, 132, 136)
+
+
+# --- hil rig ---------------------------------------------------------------------------------
+def build_realtime_rig(program, rig_yaml, platform: str, bind: str, udp_port: int, easyip_port: int,
+                       coupling=None, wire_faults=None):
+    """A VirtualRig whose CFM 2 reads a real UDP socket, plus its EasyIP server."""
+    from plc_emulator.net.easyip_server import EasyIpServer
+    from plc_emulator.net.receive import UdpReceiver
+    from plc_emulator.station import Station
+
+    from .rig import VirtualRig
+    from .rig_config import load_rig_config
+    from .wire import FaultyReceiver
+    cfg = load_rig_config(rig_yaml)
+    udp = UdpReceiver(bind, udp_port)
+    holder: dict = {}
+    receiver = udp
+    if wire_faults is not None and wire_faults.any:
+        receiver = FaultyReceiver(udp, wire_faults, lambda: holder["rig"].t_s)
+    rig = VirtualRig(Station.from_file(program, receiver=receiver), cfg, platform, coupling)
+    holder["rig"] = rig
+    return rig, udp, EasyIpServer(rig.station.memory, bind, easyip_port)
+
+
+def cmd_rig(args) -> int:
+    """Run the virtual rig in real time until Ctrl-C."""
+    from plc_emulator.realtime import RealtimeLoop
+    from plc_emulator.receive_config import ConfigError
+    from plc_emulator.stl import StlError
+
+    from .rig_config import RigConfigError
+    program = args.program or PROGRAMS[args.platform]
+    try:
+        faults = faults_from(args)
+        rig, udp, easyip = build_realtime_rig(program, args.rig, args.platform, args.bind, args.udp_port,
+                                              args.easyip_port, args.coupling, faults.wire)
+    except (RigConfigError, StlError, ConfigError, ValueError, OSError) as exc:
+        return _fail(str(exc))
+    events = {"supply": faults.supply_drop_at_s, "encoder": faults.encoder_fault_at_s}
+
+    def step(_t: float) -> None:
+        for name, at in events.items():
+            if at is not None and rig.t_s >= at:
+                if name == "supply":
+                    rig.set_supply_pressure(faults.supply_bar)
+                else:
+                    rig.inject_encoder_fault(faults.encoder_axis)
+                events[name] = None
+        rig.step_scan()
+
+    loop = RealtimeLoop(step, rig.scan_s, [easyip])
+    signal.signal(signal.SIGINT, lambda *_: loop.stop())
+    signal.signal(signal.SIGTERM, lambda *_: loop.stop())
+    print(f"hil rig: {program} ({args.platform}) | frames udp://{args.bind}:{udp.port} | "
+          f"EasyIP udp://{args.bind}:{easyip.port} | scan {rig.scan_s * 1e3:g} ms", flush=True)
+    last = [0, 0.0]
+
+    def status(t: float) -> None:
+        if args.quiet:
+            return
+        rate = (loop.stats.scans - last[0]) / max(t - last[1], 1e-9)
+        last[:] = [loop.stats.scans, t]
+        st = rig.state()
+        pos = " ".join(f"{x * 1e3:6.2f}" for x in st.actual_m)
+        print(f"t={t:7.1f}s scans/s={rate:5.0f} rx={udp.stats.received} OW130={rig.station.memory.word('OW130')} "
+              f"actual_mm=[{pos}] faults={[a.fault for a in rig.axes]} overruns={loop.stats.overruns}", flush=True)
+
+    loop.run(args.duration, status)
+    print(f"stopped after {loop.stats.scans} scans, {udp.stats.received} datagrams, "
+          f"{loop.stats.overruns} overruns (max late {loop.stats.max_late_s * 1e3:.2f} ms)", flush=True)
+    udp.close()
+    easyip.close()
+    return 0
+
+
+# --- hil bench -------------------------------------------------------------------------------
+class _Tap:
+    """Wraps a FrameSource so the strokes actually sent are kept with their send times."""
+
+    def __init__(self, source, clock=time.monotonic):
+        self.source, self.clock = source, clock
+        self.result = source.result
+        self.sent: list[tuple[float, tuple]] = []
+
+    def __iter__(self):
+        for fr in self.source:
+            self.sent.append((self.clock(), fr.strokes))
+            yield fr
+
+    def park(self, t0_s: float = 0.0):
+        for fr in self.source.park(t0_s):
+            self.sent.append((self.clock(), fr.strokes))
+            yield fr
+
+
+class _Poller(threading.Thread):
+    """Reads the CMAX slots (outputs and inputs, 12 words each) over EasyIP every period_s."""
+
+    def __init__(self, host: str, port: int, period_s: float = 0.01, clock=time.monotonic):
+        super().__init__(daemon=True)
+        from plc_emulator.net.easyip_server import EasyIpClient
+        self.client = EasyIpClient(host, port, timeout_s=0.05)
+        self.period_s, self.clock = period_s, clock
+        self.rows: list[tuple] = []
+        self.timeouts = 0
+        self.errors = 0
+        self._stop = threading.Event()
+
+    def run(self) -> None:
+        from plc_emulator.net.easyip import TYPE_INPUT, TYPE_OUTPUT
+        t0 = self.clock()
+        k = 0
+        while not self._stop.is_set():
+            try:
+                out = self.client.read(TYPE_OUTPUT, 128, 12)
+                inp = self.client.read(TYPE_INPUT, 128, 12)
+                self.rows.append((self.clock(), out, inp))
+            except OSError:
+                self.timeouts += 1
+            except RuntimeError:
+                self.errors += 1
+            k += 1
+            left = t0 + k * self.period_s - self.clock()
+            if left > 0:
+                self._stop.wait(left)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self.join(timeout=2.0)
+        self.client.close()
+
+
+def _bench_recording(poller: _Poller, tap: _Tap, t0: float):
+    """Recorder channels from the EasyIP samples and the sent strokes, on the EasyIP time base."""
+    from .recorder import Recorder, bench_channels
+    rec = Recorder(bench_channels(3), capacity=max(len(poller.rows), 1), metadata={"time_base": "EasyIP poll"})
+    sent_t = np.array([s[0] for s in tap.sent]) if tap.sent else np.zeros(1)
+    sent_s = np.array([s[1] for s in tap.sent], float) if tap.sent else np.full((1, 3), 70.0)
+    for t, out, inp in poller.rows:
+        row = dict.fromkeys(rec.channels, float("nan"))
+        row["t_s"] = t - t0
+        j = max(int(np.searchsorted(sent_t, t, side="right")) - 1, 0)
+        for i, w in enumerate(SLOT_WORDS):
+            o, n = out[w - 128:w - 124], inp[w - 128:w - 124]
+            a = f"a{i + 1}"
+            row[f"{a}.stroke_cmd_mm"] = sent_s[j, i]
+            row[f"{a}.setpoint_word"] = o[2]
+            row[f"{a}.nominal_mm"] = struct.unpack("<i", struct.pack("<HH", o[2], o[3]))[0] / 100.0
+            row[f"{a}.actual_mm"] = struct.unpack("<i", struct.pack("<HH", n[2], n[3]))[0] / 100.0
+            row[f"{a}.scon"], row[f"{a}.spos"] = n[0] & 0xFF, n[0] >> 8
+        if rec and row["t_s"] <= rec.t[-1]:
+            continue
+        rec.append_dict(row)
+    return rec
+
+
+def cmd_bench(args) -> int:
+    """Prove the lap on the virtual rig, then stream it to a PLC and read the axes back over EasyIP."""
+    from .acceptance.measurement import FAIL, TestResult
+    from .acceptance.signals import tracking_error
+    from .cueing.errors import CueingError
+    from .cueing.sender import TargetRefused, check_target, parse_target, send
+    from .cueing.source import FrameSource
+    from .cueing.telemetry import load_lap
+    from .report import write_report
+    from .rig_config import RigConfigError
+    out_dir = Path(args.report)
+    try:
+        host, port = parse_target(args.plc)
+        addr = check_target(host, args.allow_motion)
+        mode = args.cueing or DEFAULT_CUEING[args.platform]
+        run, virtual = run_lap(args.lap, mode, args.platform, args.rig, duration_s=args.duration)
+    except TargetRefused as exc:
+        return _fail(str(exc))
+    except (CueingError, RigConfigError, ValueError, OSError) as exc:
+        return _fail(str(exc))
+    write_report(virtual, run.recording, out_dir / "virtual", kind="lap")
+    print(f"virtual rig run first: {virtual.outcome} ({out_dir / 'virtual' / 'index.html'})")
+    if virtual.outcome == FAIL and not args.force_unsafe:
+        print("hil: refusing to stream to the PLC: the same lap FAILs on the virtual rig "
+              "(pass --force-unsafe to stream anyway)", file=sys.stderr)
+        return EXIT_FAIL
+    stream = load_lap(args.lap)
+    if args.duration is not None:
+        stream = head(stream, args.duration)
+    tap = _Tap(FrameSource(stream, mode))
+    poller = _Poller(addr, args.easyip_port)
+    t0 = time.monotonic()
+    poller.start()
+    try:
+        stats = send(tap, (addr, port))
+    finally:
+        time.sleep(0.3)   # let the axes settle at the zero point before the last reads
+        poller.stop()
+    rec = _bench_recording(poller, tap, t0)
+    res = TestResult(f"bench {args.lap} -> {addr}:{port} ({mode}, {args.platform})",
+                     metadata={"plc": f"{addr}:{port}", "easyip_port": args.easyip_port, "virtual": virtual.outcome,
+                               "interrupted": stats.interrupted, "jitter_ms": stats.jitter(),
+                               "findings": ["nominal here is the setpoint word the PLC wrote (OW130-style), "
+                                            "the only nominal readable over EasyIP; actual is IW130-style"]})
+    res.measure("frames.sent", stats.frames, "1", informational=True)
+    res.measure("sender.overruns", stats.overruns, "1", None, 0, "issue 5: 100 Hz on absolute deadlines")
+    n_reads = len(poller.rows) + poller.timeouts + poller.errors
+    res.measure("easyip.read_fraction", len(poller.rows) / max(n_reads, 1), "1", 0.9, None,
+                "issue 4: actual positions read back over EasyIP while streaming")
+    axes = (1,) if args.platform == "2dof" else (1, 2, 3)
+    for k in axes:
+        a = f"a{k}"
+        live = rec[f"{a}.actual_mm"] > 0 if len(rec) else np.zeros(0, bool)
+        tr = tracking_error(rec[f"{a}.actual_mm"], rec[f"{a}.nominal_mm"], live) if len(rec) else None
+        res.measure(f"{a}.tracking_rms_mm", tr.rms if tr else float("nan"), "mm", informational=True)
+        res.measure(f"{a}.tracking_p95_mm", tr.p95_abs if tr else float("nan"), "mm", informational=True)
+        res.measure(f"{a}.actual_min_mm", float(np.min(rec[f"{a}.actual_mm"])) if len(rec) else float("nan"), "mm",
+                    10.0, None, "seed 6.2, Fig 6-14: software end positions 10..130 mm")
+        res.measure(f"{a}.actual_max_mm", float(np.max(rec[f"{a}.actual_mm"])) if len(rec) else float("nan"), "mm",
+                    None, 130.0, "seed 6.2, Fig 6-14: software end positions 10..130 mm")
+        last = rec[f"{a}.actual_mm"][-1] if len(rec) else float("nan")
+        res.measure(f"{a}.parked_mm", last, "mm", 69.0 - 1.0, 71.0 + 1.0,
+                    "issue 5: starts and ends at the 70 mm zero point (Table 3-1 tolerance 1 mm)")
+    files = write_report(res, rec, out_dir, kind="bench", save_recording=True)
+    code = _print_result(res, files)
+    return EXIT_FAIL if stats.interrupted else code
+
+
+def register_realtime(sub) -> None:
+    """Add `hil rig` and `hil bench`."""
+    from .rig import DEFAULT_RIG
+    p = sub.add_parser("rig", help="the virtual rig (PLC emulator + 3 axes + platform) in real time",
+                       description="Run the emulated CPX with the PLC program, three simulated CMAX axes and the "
+                       "platform in real time. Any sender can drive it over UDP; any EasyIP client can read it. "
+                       "Stop with Ctrl-C.")
+    p.add_argument("--program", default=None, help="PLC program (default: by --platform)")
+    p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
+    p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
+    p.add_argument("--coupling", type=float, default=None, help="rear-pair coupling [N/m] (default: rig YAML)")
+    p.add_argument("--bind", default="127.0.0.1", help="address for both sockets (default 127.0.0.1)")
+    p.add_argument("--udp-port", type=int, default=1024, help="frame port (default 1024; 0 picks a free one)")
+    p.add_argument("--easyip-port", type=int, default=995, help="EasyIP port (default 995; 0 picks a free one)")
+    p.add_argument("--duration", type=float, default=float("inf"), help="stop after S seconds")
+    p.add_argument("--quiet", action="store_true", help="no status line")
+    add_fault_options(p)
+    p.set_defaults(func=cmd_rig)
+
+    p = sub.add_parser("bench", help="stream a lap to a real PLC at 100 Hz and read it back over EasyIP",
+                       description="First runs the lap on the virtual rig and refuses to stream if that FAILs "
+                       "(unless --force-unsafe). Then streams frames at 100 Hz to --plc while reading the CMAX "
+                       "slots over EasyIP, and reports nominal against actual. A non-loopback target needs "
+                       "--allow-motion. Ctrl-C parks the rig at the 70 mm zero point.")
+    p.add_argument("lap", help=LAP_HELP)
+    p.add_argument("--plc", required=True, metavar="HOST[:PORT]", help="the PLC's frame address (port 1024)")
+    p.add_argument("--easyip-port", type=int, default=995, help="the PLC's EasyIP port (default 995)")
+    p.add_argument("--allow-motion", action="store_true", help="allow a non-loopback target: this moves a rig")
+    p.add_argument("--force-unsafe", action="store_true", help="stream even if the virtual run FAILs")
+    p.add_argument("--cueing", default=None, help="appendix-d, 3dof or 2dof (default by --platform)")
+    p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
+    p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML for the virtual run")
+    p.add_argument("--duration", type=float, default=None, help="use only the first S seconds of the lap")
+    p.add_argument("--report", default="build/hil/bench", help="report directory")
+    p.set_defaults(func=cmd_bench)
