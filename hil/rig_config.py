@@ -44,6 +44,7 @@ AXIS = {
     "feedforward_acceleration": ("s2/m", 0.0, 100.0), "gain_force": ("1/N", 0.0, 1.0),
     "observer_bandwidth": ("rad/s", 1.0, 5000.0),
     "setpoint_filter_time": ("s", 0.0, 5.0), "deadband_compensation": ("%", 0.0, 20.0),
+    "deadband_compensation_velocity": ("mm/s", 0.1, 1000.0),
 }
 PLATFORM_SCALAR = {"neutral_height": ("m", 0.1, 5.0), "rear_coupling_stiffness": ("N/m", 0.0, 1e9),
                    "rear_coupling_damping_ratio": ("1", 0.0, 2.0), "hold_stroke_2dof": ("mm", 0.0, 250.0),

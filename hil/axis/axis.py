@@ -54,6 +54,7 @@ def param_row(a: dict[str, float], env: dict[str, float], clamped: bool = False)
     p[L.P_VHOME] = a["homing_velocity"]
     p[L.P_HOME_LIM] = a["homing_following_limit"]
     p[L.P_DBC] = a["deadband_compensation"]
+    p[L.P_DBCV] = a["deadband_compensation_velocity"]
     p[L.P_CLAMPED] = 1.0 if clamped else 0.0
     return p
 

@@ -18,7 +18,7 @@ from .layout import (
     C_HOME_FOUND, C_MODE, C_REACHED, C_SWITCHES, C_TARGET, C_TIMEOUT, C_TSTILL, C_TTO, C_U, C_VH,
     C_VMAX, C_VN, C_VP, C_XH, C_XM, C_XN, C_XP, C_Y1, C_Y2, MODE_HOLD, MODE_HOMING, MODE_OFF,
     MODE_POSITION, P_HOME_LIM, P_KA, P_KF, P_KFFA, P_KFFV, P_KP, P_KV, P_RES, P_TAU_SP, P_TOL,
-    P_DBC, P_TSTILL, P_TTIMEOUT, P_VHOME, P_VSTILL, P_WIN, P_WOBS, S_X,
+    P_DBC, P_DBCV, P_TSTILL, P_TTIMEOUT, P_VHOME, P_VSTILL, P_WIN, P_WOBS, S_X,
 )
 
 
@@ -154,5 +154,5 @@ def control_cycle(p, s, c, dt):
         # deadband compensation on the feedforward only: at standstill the overlap stays
         vn = c[C_VN]
         if vn != 0.0:
-            u += math.copysign(p[P_DBC] * min(abs(vn) / vs, 1.0), vn)
+            u += math.copysign(p[P_DBC] * min(abs(vn) / p[P_DBCV], 1.0), vn)
     c[C_U] = min(max(u, -1.0), 1.0)

@@ -12,7 +12,8 @@ P_KP, P_KV, P_KA, P_KFFV, P_KFFA, P_KF, P_WOBS, P_TAU_SP = 26, 27, 28, 29, 30, 3
 P_TOL, P_WIN, P_VSTILL, P_TSTILL, P_TTIMEOUT = 34, 35, 36, 37, 38     # m, m, m/s, s, s
 P_VHOME, P_HOME_LIM, P_CLAMPED = 39, 40, 41                           # m/s, m, 0/1
 P_DBC = 42                                                            # valve fraction
-N_P = 43
+P_DBCV = 43                                                           # m/s
+N_P = 44
 
 # --- S: physical state ---
 S_X, S_V, S_P1, S_P2, S_SPOOL, S_FC, S_STUCK, S_A = 0, 1, 2, 3, 4, 5, 6, 7   # m, m/s, Pa, Pa, -, N, 0/1, m/s2
