@@ -127,13 +127,13 @@ class VirtualRig:
 
     # --- outputs ------------------------------------------------------------------------------
     def state(self) -> RigState:
-        """Snapshot of every axis now (copies)."""
-        S, C = self.S, self.C
-        mem = self.station.memory
-        words = np.array([mem.word(f"OW{Station.slot_word(i + 1) + 2}") for i in range(3)])
+        """Snapshot of every axis now (one copy of the state arrays; fields are views of it)."""
+        S = self.S.copy()
+        C = self.C.copy()
+        raw = self.station.memory.read_bytes("O", Station.slot_word(1), 12)
+        words = np.frombuffer(raw, dtype="<u2")[2::4].astype(np.int64)
         return RigState(
-            self.t_s, C[:, L.C_XN].copy(), C[:, L.C_TARGET].copy(), C[:, L.C_XM].copy(),
-            S[:, L.S_X].copy(), S[:, L.S_V].copy(), S[:, L.S_P1].copy(), S[:, L.S_P2].copy(),
-            S[:, L.S_SPOOL].copy(), C[:, L.C_U].copy(), C[:, L.C_MODE].astype(int),
-            C[:, L.C_SWITCHES].astype(int), S[:, L.S_FC].copy(),
+            self.t_s, C[:, L.C_XN], C[:, L.C_TARGET], C[:, L.C_XM], S[:, L.S_X], S[:, L.S_V],
+            S[:, L.S_P1], S[:, L.S_P2], S[:, L.S_SPOOL], C[:, L.C_U], C[:, L.C_MODE].astype(int),
+            C[:, L.C_SWITCHES].astype(int), S[:, L.S_FC],
             np.array([ax.status_word for ax in self.axes]), words)
