@@ -147,3 +147,22 @@ def test_standstill_switches_to_holding_force(repo):
     b.cycle(OPERATE, start, cont, 100, 4000, n=5)
     assert b.C[0, L.C_MODE] == L.MODE_POSITION
     assert np.isfinite(b.C[0, L.C_U])
+
+
+def test_secondary_setpoint_scales_the_base_velocity(repo):
+    b = Bench(repo)
+    b.home()
+    b.cycle(OPERATE, F.bits(F.START) >> 8, F.bits(F.CONT), 50, 5000)
+    assert b.C[0, L.C_VMAX] == pytest.approx(0.5 * 0.2)       # 50 % of PNU 540 = 0.2 m/s
+
+
+def test_position_control_timeout_after_2000_ms(repo):
+    b = Bench(repo, friction_static=2500.0, friction_coulomb=2400.0)   # a seized axis
+    b.cycle(OPERATE, n=2)
+    b.cmax.ref = True                                                   # skip homing: it cannot move
+    start, cont = F.bits(F.START) >> 8, F.bits(F.CONT)
+    b.cycle(OPERATE, start, cont, 100, 2000, n=200)                     # profile ends after ~0.3 s
+    assert b.cmax.fault is None
+    inp = b.cycle(OPERATE, start, cont, 100, 2000, n=1100)               # + 2.2 s
+    assert bit(inp, F.S_FAULT) and b.cmax.fault == "position_timeout"
+    assert bit(inp, F.S_ENABLED) and not bit(inp, F.S_OPEN)            # F1: controller stays on
