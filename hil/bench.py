@@ -22,6 +22,7 @@ from .rig import VirtualRig
 from .wire import Wire, WireFaults
 
 PA_PER_BAR = 1e5
+FRAME_S = 0.010
 #: the PLC words of each slot the recorder reads: the masked stroke register and the setpoint word
 STROKE_REGISTERS = (106, 107, 108)
 
@@ -113,50 +114,74 @@ class _Tape:
             setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
 
 
+def preroll_frames(rig: VirtualRig, layout: FrameLayout, first_strokes, hold_s: float = 1.0) -> list:
+    """Frames that bring the axes from where start-up left them to the lap's first strokes.
+
+    Appendix C parks every axis at 11.00 mm after homing, while a sender starts at the 70 mm
+    zero point: without this lead-in the first frame is a 59 mm step. The ramp keeps to the
+    sender's Table 5-1 ramp limits; then the first strokes are held for ``hold_s``.
+    """
+    from .cueing.source import Frame, ramp_mm
+    start = [round(rig.C[i, L.C_XM] * 1e3) if i + 1 in driven_axes(rig) else first_strokes[i] for i in range(3)]
+    pts = [tuple(int(round(v)) for v in p) for p in ramp_mm(start, first_strokes)]
+    pts += [tuple(first_strokes)] * int(round(hold_s / FRAME_S))
+    out = []
+    for k, s in enumerate(pts):
+        vals = {"stroke1_mm": s[0], "stroke2_mm": s[1], "stroke3_mm": s[2], "roll_mrad": 0, "pitch_mrad": 0,
+                "heave_mm": 0}
+        out.append(Frame(k * FRAME_S, (0.0, 0.0, 0.0), s, layout.encode({f: v for f, v in vals.items()
+                                                                           if f in layout.fields}), "preroll"))
+    return out
+
+
 def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFaults(),
                  layout: FrameLayout | None = None, settle_s: float = 1.0, startup_limit_s: float = 15.0,
-                 progress=None, expected_frames: int | None = None) -> BenchRun:
+                 progress=None, preroll: bool = True) -> BenchRun:
     """Run the rig with a frame sequence (objects with t_s, pose, strokes, frame_bytes) [s, mm].
 
-    The rig first starts up with no frames (the program's P1); the first frame is then sent
-    at ``lap_start_s``. After the last frame the run goes on for ``settle_s``. ``progress``,
+    The rig first starts up with no frames (the program's P1), is brought to the first strokes
+    by :func:`preroll_frames` (unless ``preroll`` is False), and the first lap frame is sent at
+    ``lap_start_s``; fault times count from there. After the last frame the run goes on for ``settle_s``. ``progress``,
     if given, is called with the fraction done (0..1) now and then.
     """
     layout = layout or load_layout()
     wire = Wire(faults.wire)
     startup_s = start_up(rig, startup_limit_s)
     axes = driven_axes(rig)
-    lap_start = rig.t_s
-    frames = list(frames)
-    n_frames = expected_frames or len(frames)
-    lap_len = (frames[-1].t_s - frames[0].t_s) if frames else 0.0
+    lap = list(frames)
+    pre = preroll_frames(rig, layout, lap[0].strokes if lap else (70, 70, 70)) if preroll else []
+    # schedule: every frame's send time from the end of start-up (t_run0), pre-roll first
+    lap_rel = len(pre) * FRAME_S
+    t0_lap = lap[0].t_s if lap else 0.0
+    sched = [(k * FRAME_S, f) for k, f in enumerate(pre)] + [(lap_rel + f.t_s - t0_lap, f) for f in lap]
+    t_run0 = rig.t_s
+    lap_start = t_run0 + lap_rel
+    lap_len = sched[-1][0] if sched else 0.0
     tape = _Tape(int((lap_len + settle_s) / rig.scan_s) + 16)
     receiver = rig.station.receiver
     mem = rig.station.memory
     R, O = mem.areas["R"], mem.areas["O"]
     setpoint_words = [rig.station.slot_word(k) + 2 for k in (1, 2, 3)]
-    t_first = frames[0].t_s if frames else 0.0
     k_frame, refused, stalled, generated = 0, np.zeros(3, dtype=np.int64), 0, 0
     cmd = np.array([70.0, 70.0, 70.0, 0.0, 0.0, 0.0])
     field_names = [f"stroke{k}_mm" for k in (1, 2, 3)]
     events = {"supply": faults.supply_drop_at_s, "encoder": faults.encoder_fault_at_s}
+    stall = (faults.stall_at_s, faults.stall_at_s + faults.stall_ms / 1e3) if faults.stall_at_s is not None else None
     end_t = None
     last_report = -1.0
     while True:
-        lap_t = rig.t_s - lap_start
-        # sender: every frame whose time has come
-        while k_frame < len(frames) and frames[k_frame].t_s - t_first <= lap_t + 1e-9:
-            fr = frames[k_frame]
+        rt = rig.t_s - t_run0          # run clock [s]; rt - lap_rel is the lap clock faults use
+        while k_frame < len(sched) and sched[k_frame][0] <= rt + 1e-9:
+            st, fr = sched[k_frame]
             k_frame += 1
             generated += 1
-            ft = fr.t_s - t_first
-            if faults.stall_at_s is not None and faults.stall_at_s <= ft < faults.stall_at_s + faults.stall_ms / 1e3:
+            if stall is not None and stall[0] <= st - lap_rel < stall[1]:
                 stalled += 1
                 continue
             cmd[:3] = fr.strokes
             cmd[3:] = (fr.pose[1], fr.pose[2], fr.pose[0]) if len(fr.pose) == 3 else 0.0
-            wire.send(lap_t, fr.frame_bytes)
-        for data in wire.deliver(lap_t):
+            wire.send(rt, fr.frame_bytes)
+        for data in wire.deliver(rt):
             receiver.push(data)
             try:
                 vals = layout.decode(data)
@@ -166,7 +191,7 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
                 if name in vals and not 10 <= vals[name] & 0xFF <= 130:
                     refused[i] += 1
         for name, at in events.items():
-            if at is not None and lap_t >= at:
+            if at is not None and rt - lap_rel >= at:
                 if name == "supply":
                     rig.set_supply_pressure(faults.supply_bar)
                 else:
@@ -187,12 +212,12 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
         tape.cmd[j] = cmd
         tape.counters[j] = (receiver.stats.received, wire.stats.lost, refused.sum())
         tape.n += 1
-        if progress and lap_t - last_report >= 1.0:
-            last_report = lap_t
-            progress(min(1.0, lap_t / max(lap_len + settle_s, 1e-9)))
-        if k_frame >= len(frames) and end_t is None:
-            end_t = lap_t
-        if end_t is not None and lap_t >= end_t + settle_s:
+        if progress and rt - last_report >= 1.0:
+            last_report = rt
+            progress(min(1.0, rt / max(lap_len + settle_s, 1e-9)))
+        if k_frame >= len(sched) and end_t is None:
+            end_t = rt
+        if end_t is not None and rt >= end_t + settle_s:
             break
     # frames still in flight at the end are delivered nowhere: count them as lost to the run
     wire.deliver(math.inf)
@@ -202,12 +227,12 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
         "frames_received": s.delivered_unique, "frames_lost": s.lost, "datagrams_delivered": s.delivered,
         "datagrams_duplicated": s.duplicated, "datagrams_reordered": s.reordered,
         "datagrams_superseded": receiver.stats.superseded, "datagrams_copied": rig.station.udp.stats.copied,
-        "refused_by_window": [int(v) for v in refused], "frames_expected": n_frames,
+        "refused_by_window": [int(v) for v in refused], "frames_preroll": len(pre),
     }
     rec = _recording(tape, rig)
-    meta = {"startup_s": startup_s, "lap_start_s": lap_start, "driven_axes": list(axes),
+    meta = {"startup_s": startup_s, "lap_start_s": lap_start, "preroll_frames": len(pre), "driven_axes": list(axes),
             "scan_s": rig.scan_s, "faults": faults.describe()}
-    return BenchRun(rec, counts, startup_s, lap_start, lap_start + (end_t or 0.0), axes, meta)
+    return BenchRun(rec, counts, startup_s, lap_start, t_run0 + (end_t or 0.0), axes, meta)
 
 
 def _recording(tape: _Tape, rig: VirtualRig) -> Recorder:

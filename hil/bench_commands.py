@@ -1,4 +1,4 @@
-"""CLI subcommands of the bench: `hil rig`, `hil step-test`, `hil lap`, `hil bench` (exit 0 PASS, 1 FAIL, 2 bad input)."""
+"""CLI subcommands of the bench: `hil rig`, `hil step-test`, `hil lap`, `hil bench` (exit 0 PASS, 1 FAIL, 2 input)."""
 from __future__ import annotations
 
 import argparse
@@ -101,12 +101,17 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
                         coupling_n_per_m=rig.platform.coupling_n_per_m, telemetry_counts=dict(stream.counts))
     result = lap_measurements(run, f"live lap {Path(str(lap)).name} ({mode}, {platform})", fault_findings(run, faults))
     if platform == "3dof":
-        osc = [m for m in result.measurements if m.name.endswith("rear_oscillation_p2p_mm")]
-        if any(m.outcome == "FAIL" for m in osc):
+        rear = {m.name: m for m in result.measurements if m.name.split(".")[0] in ("a2", "a3")}
+        bad = [m for m in rear.values() if m.outcome == "FAIL" and
+               (m.name.endswith("rear_tracking_rms_mm") or m.name.endswith("fault_events"))]
+        if bad:
             result.metadata["findings"].append(
                 "rear-pair instability (seed 6.2): with independent CMAX loops on actuators 2 and 3 the "
-                "over-constrained platform makes them fight; peak-to-peak tracking oscillation "
-                + ", ".join(f"{m.name.split('.')[0]} {m.value:.2f} mm" for m in osc))
+                "over-constrained platform makes them fight: "
+                + "; ".join(f"{k} tracking RMS {rear[k + '.rear_tracking_rms_mm'].value:.2f} mm, "
+                            f"oscillation {rear[k + '.rear_oscillation_p2p_mm'].value:.2f} mm p-p at "
+                            f"{rear[k + '.rear_oscillation_freq_hz'].value:.2f} Hz, "
+                            f"{int(rear[k + '.fault_events'].value)} fault(s)" for k in ("a2", "a3")))
     return run, result
 
 

@@ -1,0 +1,42 @@
+"""Acceptance-suite plumbing: reports under build/hil/, and the verdict tables printed at the end."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+BUILD = Path(__file__).resolve().parents[2] / "build" / "hil"
+_written: list[Path] = []
+
+
+@pytest.fixture
+def report_dir():
+    """A function giving build/hil/<name>/ for a report; the verdict is printed after the run."""
+    def make(name: str) -> Path:
+        d = BUILD / name
+        d.mkdir(parents=True, exist_ok=True)
+        _written.append(d)
+        return d
+    return make
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Print the verdict table of every report this run wrote (make hil-test shows them)."""
+    from hil.acceptance import TestResult, render_table
+    shown = set()
+    for d in _written:
+        f = d / "report.json"
+        if f in shown or not f.exists():
+            continue
+        shown.add(f)
+        try:
+            result = TestResult.from_dict(json.loads(f.read_text()))
+        except (ValueError, KeyError) as exc:
+            terminalreporter.write_line(f"{f}: unreadable report ({exc})")
+            continue
+        terminalreporter.write_sep("-", f"verdict: {d.relative_to(BUILD.parent.parent)}")
+        for line in render_table(result).splitlines():
+            terminalreporter.write_line(line)
+        for line in result.metadata.get("findings", []):
+            terminalreporter.write_line(f"finding: {line}")

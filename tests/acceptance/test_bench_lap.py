@@ -1,0 +1,97 @@
+"""Live-lap acceptance through the whole chain (issue 4): sender -> wire -> PLC -> axes -> platform."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hil.acceptance.lap import P95_LIMIT_MM
+from hil.bench import RunFaults
+from hil.bench_commands import run_lap
+from hil.report import write_report
+from hil.rig import DEFAULT_RIG
+from hil.wire import WireFaults
+
+pytestmark = pytest.mark.hil
+
+
+def _value(result, name):
+    return next(m for m in result.measurements if m.name == name)
+
+
+def _save(result, run, report_dir, name):
+    write_report(result, run.recording, report_dir(name), kind="lap", save_recording=True)
+
+
+def test_synthetic_lap_2dof_passes(report_dir):
+    run, result = run_lap("synthetic", None, "2dof", DEFAULT_RIG, progress=False)
+    _save(result, run, report_dir, "lap-synthetic-2dof")
+    assert result.outcome == "PASS", [m for m in result.measurements if m.outcome == "FAIL"]
+    assert _value(result, "a1.tracking_p95_mm").value < P95_LIMIT_MM
+    c = run.counts
+    assert c["frames_sent"] == c["frames_received"] + c["frames_lost"] == c["frames_generated"]
+
+
+def test_dr2_lap_2dof_passes(dr2_npz, report_dir):
+    run, result = run_lap(str(dr2_npz), None, "2dof", DEFAULT_RIG, progress=False)
+    _save(result, run, report_dir, "lap-dr2-2dof")
+    assert result.outcome == "PASS", [(m.name, m.value) for m in result.measurements if m.outcome == "FAIL"]
+    assert _value(result, "a1.tracking_p95_mm").value < P95_LIMIT_MM   # issue 4: p95 under 2 mm
+    assert run.recording.t[-1] - run.lap_start_s > 195.0                # the whole 199.6 s stage ran
+
+
+def test_dr2_lap_3dof_shows_rear_pair_instability(dr2_npz, report_dir):
+    run, result = run_lap(str(dr2_npz), None, "3dof", DEFAULT_RIG, progress=False)
+    _save(result, run, report_dir, "lap-dr2-3dof")
+    assert run.recording.t[-1] - run.lap_start_s > 195.0, "the run completes, it does not hang"
+    rms = [_value(result, f"a{k}.rear_tracking_rms_mm") for k in (2, 3)]
+    faults = [_value(result, f"a{k}.fault_events") for k in (2, 3)]
+    # seed 6.2: the rear actuators are unstable together: beyond the 1 mm tolerance or a timeout fault
+    assert any(m.outcome == "FAIL" for m in rms + faults), [(m.name, m.value) for m in rms + faults]
+    assert result.outcome == "FAIL"
+    assert any("rear-pair instability" in f for f in result.metadata["findings"])
+
+
+def test_3dof_without_coupling_is_stable_on_the_synthetic_lap(report_dir):
+    run, result = run_lap("synthetic", None, "3dof", DEFAULT_RIG, coupling=0.0, duration_s=40.0, progress=False)
+    _save(result, run, report_dir, "lap-synthetic-3dof-uncoupled")
+    for k in (2, 3):
+        assert _value(result, f"a{k}.rear_tracking_rms_mm").outcome == "PASS"
+        assert _value(result, f"a{k}.fault_events").value == 0
+    assert not any("rear-pair instability" in f for f in result.metadata["findings"])
+
+
+def test_lockstep_is_repeatable_bit_for_bit():
+    f = RunFaults(WireFaults(loss=0.05, jitter_s=0.003, seed=3))
+    a, _ = run_lap("synthetic", None, "2dof", DEFAULT_RIG, faults=f, duration_s=8.0, progress=False)
+    b, _ = run_lap("synthetic", None, "2dof", DEFAULT_RIG, faults=f, duration_s=8.0, progress=False)
+    assert a.recording.channels == b.recording.channels
+    for ch in a.recording.channels:
+        assert np.array_equal(a.recording[ch], b.recording[ch], equal_nan=True), ch
+    assert a.counts == b.counts
+
+
+@pytest.mark.parametrize("name,faults", [
+    ("loss", RunFaults(WireFaults(loss=0.2, seed=1))),
+    ("duplicate", RunFaults(WireFaults(duplicate=0.3, seed=2))),
+    ("reorder", RunFaults(WireFaults(reorder=0.2, seed=3))),
+    ("delay", RunFaults(WireFaults(delay_s=0.05, jitter_s=0.01, seed=4))),
+    ("stall", RunFaults(stall_at_s=4.0, stall_ms=1500.0)),
+    ("supply", RunFaults(supply_drop_at_s=5.0, supply_bar=2.0)),
+    ("encoder", RunFaults(encoder_fault_at_s=5.0, encoder_axis=1)),
+])
+def test_faults_never_crash_and_counts_add_up(name, faults, report_dir):
+    run, result = run_lap("synthetic", None, "2dof", DEFAULT_RIG, faults=faults, duration_s=10.0, progress=False)
+    _save(result, run, report_dir, f"fault-{name}")
+    c = run.counts
+    assert c["frames_sent"] == c["frames_received"] + c["frames_lost"]
+    assert c["frames_generated"] == c["frames_sent"] + c["frames_stalled"]
+    assert _value(result, "frames.accounting_error").value == 0
+    findings = result.metadata["findings"]
+    assert len(findings) >= 2 and "software end positions" in findings[-1]
+    if name == "stall":
+        assert 140 <= c["frames_stalled"] <= 151   # 1.5 s at 10 ms
+        assert "held the last setpoint" in findings[0]
+    if name == "loss":
+        assert 0.15 < c["frames_lost"] / c["frames_sent"] < 0.25
+    if name in ("supply", "encoder"):
+        assert "FAULT raised on axes [1]" in findings[0] or "raised FAULT" in findings[0], findings[0]
