@@ -166,3 +166,12 @@ def test_position_control_timeout_after_2000_ms(repo):
     inp = b.cycle(OPERATE, start, cont, 100, 2000, n=1100)               # + 2.2 s
     assert bit(inp, F.S_FAULT) and b.cmax.fault == "position_timeout"
     assert bit(inp, F.S_ENABLED) and not bit(inp, F.S_OPEN)            # F1: controller stays on
+
+
+def test_homing_method_35_takes_the_current_position(repo):
+    b = Bench(repo, homing_method=35.0, homing_offset=0.002)
+    b.cycle(OPERATE, n=2)
+    inp = b.cycle(OPERATE, F.bits(F.HOM) >> 8)          # no search: REF in the same bus cycle
+    pos = int.from_bytes(inp[4:8], "little", signed=True)
+    assert bit(inp, F.S_REF)
+    assert pos == pytest.approx(-200, abs=5)           # axis zero = here + 2 mm offset
