@@ -175,3 +175,14 @@ def test_homing_method_35_takes_the_current_position(repo):
     pos = int.from_bytes(inp[4:8], "little", signed=True)
     assert bit(inp, F.S_REF)
     assert pos == pytest.approx(-200, abs=5)           # axis zero = here + 2 mm offset
+
+
+def test_start_edge_refused_while_ack_is_still_set(repo):
+    # ACK follows START within one bus cycle here, so ACK = 1 at a START edge only happens when
+    # START dropped and rose between two bus cycles; force that state to check the guard.
+    b = Bench(repo)
+    b.home()
+    b.cmax.ack = True
+    before = b.C[0, L.C_TARGET]
+    b.cycle(OPERATE, F.bits(F.START) >> 8, 0, 100, 5000)
+    assert b.cmax.refused_starts == 1 and b.C[0, L.C_TARGET] == before
