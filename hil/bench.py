@@ -114,16 +114,15 @@ class _Tape:
             setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
 
 
-def preroll_frames(rig: VirtualRig, layout: FrameLayout, first_strokes, hold_s: float = 1.0) -> list:
-    """Frames that bring the axes from where start-up left them to the lap's first strokes.
+def preroll_frames(start_strokes, first_strokes, layout: FrameLayout, hold_s: float = 1.0) -> list:
+    """Frames that bring the axes from ``start_strokes`` to the lap's first strokes [mm].
 
     Appendix C parks every axis at 11.00 mm after homing, while a sender starts at the 70 mm
     zero point: without this lead-in the first frame is a 59 mm step. The ramp keeps to the
     sender's Table 5-1 ramp limits; then the first strokes are held for ``hold_s``.
     """
     from .cueing.source import Frame, ramp_mm
-    start = [round(rig.C[i, L.C_XM] * 1e3) if i + 1 in driven_axes(rig) else first_strokes[i] for i in range(3)]
-    pts = [tuple(int(round(v)) for v in p) for p in ramp_mm(start, first_strokes)]
+    pts = [tuple(int(round(v)) for v in p) for p in ramp_mm(start_strokes, first_strokes)]
     pts += [tuple(first_strokes)] * int(round(hold_s / FRAME_S))
     out = []
     for k, s in enumerate(pts):
@@ -149,7 +148,9 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
     startup_s = start_up(rig, startup_limit_s)
     axes = driven_axes(rig)
     lap = list(frames)
-    pre = preroll_frames(rig, layout, lap[0].strokes if lap else (70, 70, 70)) if preroll else []
+    first = lap[0].strokes if lap else (70, 70, 70)
+    start = [round(rig.C[i, L.C_XM] * 1e3) if i + 1 in axes else first[i] for i in range(3)]
+    pre = preroll_frames(start, first, layout) if preroll else []
     # schedule: every frame's send time from the end of start-up (t_run0), pre-roll first
     lap_rel = len(pre) * FRAME_S
     t0_lap = lap[0].t_s if lap else 0.0

@@ -97,15 +97,21 @@ def cmd_rig(args) -> int:
 
 # --- hil bench -------------------------------------------------------------------------------
 class _Tap:
-    """Wraps a FrameSource so the strokes actually sent are kept with their send times."""
+    """Wraps a FrameSource (after optional pre-roll frames) and keeps the strokes sent with their times."""
 
-    def __init__(self, source, clock=time.monotonic):
-        self.source, self.clock = source, clock
+    def __init__(self, source, pre=(), clock=time.monotonic):
+        self.source, self.pre, self.clock = source, list(pre), clock
         self.result = source.result
         self.sent: list[tuple[float, tuple]] = []
+        self.lap_start: float | None = None
 
     def __iter__(self):
+        for fr in self.pre:
+            self.sent.append((self.clock(), fr.strokes))
+            yield fr
         for fr in self.source:
+            if self.lap_start is None:
+                self.lap_start = self.clock()
             self.sent.append((self.clock(), fr.strokes))
             yield fr
 
@@ -126,13 +132,13 @@ class _Poller(threading.Thread):
         self.rows: list[tuple] = []
         self.timeouts = 0
         self.errors = 0
-        self._stop = threading.Event()
+        self._halt = threading.Event()
 
     def run(self) -> None:
         from plc_emulator.net.easyip import TYPE_INPUT, TYPE_OUTPUT
         t0 = self.clock()
         k = 0
-        while not self._stop.is_set():
+        while not self._halt.is_set():
             try:
                 out = self.client.read(TYPE_OUTPUT, 128, 12)
                 inp = self.client.read(TYPE_INPUT, 128, 12)
@@ -144,10 +150,10 @@ class _Poller(threading.Thread):
             k += 1
             left = t0 + k * self.period_s - self.clock()
             if left > 0:
-                self._stop.wait(left)
+                self._halt.wait(left)
 
     def stop(self) -> None:
-        self._stop.set()
+        self._halt.set()
         self.join(timeout=2.0)
         self.client.close()
 
@@ -176,10 +182,47 @@ def _bench_recording(poller: _Poller, tap: _Tap, t0: float):
     return rec
 
 
+def lag_compensated(t, setpoint, actual, max_lag_s: float = 0.5, dt_s: float = 0.01) -> tuple[float, float, float]:
+    """The lag [s] that best aligns actual with the setpoint, then p95 |error| [mm] and correlation.
+
+    Over EasyIP only the PLC's setpoint word is visible, not the CMAX's nominal profile, which
+    follows the setpoint within its velocity and acceleration limits and so lags it; the lag
+    is removed before the error is taken, as a nominal profile would.
+    """
+    if len(t) < 10:
+        return float("nan"), float("nan"), float("nan")
+    grid = np.arange(t[0], t[-1], dt_s)
+    sp, ac = np.interp(grid, t, setpoint), np.interp(grid, t, actual)
+    best = (float("inf"), 0)
+    for k in range(int(max_lag_s / dt_s) + 1):
+        e = ac[k:] - sp[:len(sp) - k]
+        best = min(best, (float(np.sqrt(np.mean(e ** 2))), k))
+    k = best[1]
+    a, b = ac[k:], sp[:len(sp) - k]
+    return k * dt_s, float(np.percentile(np.abs(a - b), 95)), float(np.corrcoef(a, b)[0, 1])
+
+
+def _actual_strokes(host: str, port: int) -> tuple[int, int, int]:
+    """The three CMAX slots' actual positions [mm, rounded], read once over EasyIP."""
+    from plc_emulator.net.easyip import TYPE_INPUT
+    from plc_emulator.net.easyip_server import EasyIpClient
+    client = EasyIpClient(host, port, timeout_s=1.0)
+    try:
+        words = client.read(TYPE_INPUT, 128, 12)
+    finally:
+        client.close()
+    out = []
+    for w in SLOT_WORDS:
+        mm = struct.unpack("<i", struct.pack("<HH", words[w - 126], words[w - 125]))[0] / 100.0
+        out.append(int(round(min(130.0, max(10.0, mm)))))
+    return tuple(out)
+
+
 def cmd_bench(args) -> int:
     """Prove the lap on the virtual rig, then stream it to a PLC and read the axes back over EasyIP."""
     from .acceptance.measurement import FAIL, TestResult
     from .acceptance.signals import tracking_error
+    from .bench import preroll_frames
     from .cueing.errors import CueingError
     from .cueing.sender import TargetRefused, check_target, parse_target, send
     from .cueing.source import FrameSource
@@ -205,16 +248,22 @@ def cmd_bench(args) -> int:
     stream = load_lap(args.lap)
     if args.duration is not None:
         stream = head(stream, args.duration)
-    tap = _Tap(FrameSource(stream, mode))
+    source = FrameSource(stream, mode)
+    try:   # where the PLC's axes are now: the pre-roll starts there (Appendix C parks at 11 mm)
+        start = _actual_strokes(addr, args.easyip_port)
+    except (OSError, RuntimeError) as exc:
+        return _fail(f"no EasyIP answer from {addr}:{args.easyip_port} ({exc}); is the PLC running?")
+    tap = _Tap(source, preroll_frames(start, (70, 70, 70), source.layout))
     poller = _Poller(addr, args.easyip_port)
     t0 = time.monotonic()
     poller.start()
     try:
         stats = send(tap, (addr, port))
     finally:
-        time.sleep(0.3)   # let the axes settle at the zero point before the last reads
+        time.sleep(1.0)   # let the axes settle at the zero point before the last reads
         poller.stop()
     rec = _bench_recording(poller, tap, t0)
+    t_lap = (tap.lap_start or t0) - t0
     res = TestResult(f"bench {args.lap} -> {addr}:{port} ({mode}, {args.platform})",
                      metadata={"plc": f"{addr}:{port}", "easyip_port": args.easyip_port, "virtual": virtual.outcome,
                                "interrupted": stats.interrupted, "jitter_ms": stats.jitter(),
@@ -228,10 +277,17 @@ def cmd_bench(args) -> int:
     axes = (1,) if args.platform == "2dof" else (1, 2, 3)
     for k in axes:
         a = f"a{k}"
-        live = rec[f"{a}.actual_mm"] > 0 if len(rec) else np.zeros(0, bool)
+        live = rec.t >= t_lap if len(rec) else np.zeros(0, bool)
         tr = tracking_error(rec[f"{a}.actual_mm"], rec[f"{a}.nominal_mm"], live) if len(rec) else None
-        res.measure(f"{a}.tracking_rms_mm", tr.rms if tr else float("nan"), "mm", informational=True)
-        res.measure(f"{a}.tracking_p95_mm", tr.p95_abs if tr else float("nan"), "mm", informational=True)
+        res.measure(f"{a}.setpoint_error_rms_mm", tr.rms if tr else float("nan"), "mm", informational=True)
+        res.measure(f"{a}.setpoint_error_p95_mm", tr.p95_abs if tr else float("nan"), "mm", informational=True)
+        lag, p95, corr = lag_compensated(rec.t[live], rec[f"{a}.nominal_mm"][live], rec[f"{a}.actual_mm"][live]) \
+            if len(rec) else (float("nan"),) * 3
+        res.measure(f"{a}.lag_s", lag, "s", informational=True)
+        res.measure(f"{a}.tracking_p95_mm", p95, "mm", informational=True,
+                    description="p95 |actual - setpoint| after removing the lag")
+        res.measure(f"{a}.setpoint_correlation", corr, "1", 0.9, None,
+                    "issue 4: the rig follows the streamed lap (actual read back over EasyIP)")
         res.measure(f"{a}.actual_min_mm", float(np.min(rec[f"{a}.actual_mm"])) if len(rec) else float("nan"), "mm",
                     10.0, None, "seed 6.2, Fig 6-14: software end positions 10..130 mm")
         res.measure(f"{a}.actual_max_mm", float(np.max(rec[f"{a}.actual_mm"])) if len(rec) else float("nan"), "mm",
