@@ -65,12 +65,12 @@ class SendStats:
 
 
 def _sleep_until(deadline: float, clock, sleep) -> None:
-    """Sleep coarsely, then spin the last 1.5 ms for a sub-millisecond deadline."""
+    """Sleep coarsely to 1 ms before the deadline, then sleep the remainder (works on a fake clock)."""
     while True:
         left = deadline - clock()
         if left <= 0:
             return
-        sleep(left - 0.0015 if left > 0.002 else 0)
+        sleep(left - 0.001 if left > 0.002 else left)
 
 
 def send(source: FrameSource, addr: tuple[str, int], clock=time.monotonic, sleep=time.sleep,
