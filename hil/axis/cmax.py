@@ -21,8 +21,20 @@ FAULTS = {
 }
 
 
+_S_CONST = F.bits(F.S_24VL)
+_OPM_MASK = F.bits(F.OPM1) | F.bits(F.OPM2)
+
+
 class Cmax:
-    """One CMAX module on rows (p, s, c) of the rig arrays; ``now_s`` is set by the scheduler."""
+    """One CMAX module on rows (p, s, c) of the rig arrays; ``now_s`` is set by the scheduler.
+
+    Bus cycles whose 8 output bytes repeat the previous ones, with no fault, homing or RESET in
+    progress and no target refused, take a fast path that only supervises and answers: every
+    branch of the full cycle would be a no-op then (no edges, same target). ``fast_path`` can
+    be switched off; the two give identical runs (tests/unit/axis/test_cmax_fast_path.py).
+    """
+
+    fast_path = True
 
     def __init__(self, p: np.ndarray, s: np.ndarray, c: np.ndarray, axis_cfg: dict[str, float],
                  limit_refusal: str = "warn"):
@@ -39,8 +51,13 @@ class Cmax:
         self.refused_starts = 0
         self.refused_targets = 0
         self._prev = F.Outputs(0, 0, 0, 0, 0)
+        self._prev_raw = b""
+        self._steady = False
         self._reset_since: float | None = None
         self._last_inputs = bytes(8)
+        self._tol = axis_cfg["tolerance"]
+        self._vstill = axis_cfg["standstill_velocity"]
+        self._speed_scale = 100.0 / axis_cfg["velocity"]
 
     # --- helpers -------------------------------------------------------------------------
     def _target_ok(self, setpoint: int) -> bool:
@@ -117,6 +134,14 @@ class Cmax:
     # --- the Module protocol ---------------------------------------------------------------
     def bus_cycle(self, outputs: bytes) -> bytes:
         """Take the 8 output bytes, update the FHPP state, return the 8 input bytes."""
+        if (self._steady and self.fast_path and outputs == self._prev_raw and self.fault is None
+                and not self.homing and self._reset_since is None and self.c[L.C_MODE] != L.MODE_OFF):
+            self._supervise()
+            if self.fault is None:
+                self._last_inputs = self._inputs(self._prev)
+                return self._last_inputs
+        self._prev_raw = bytes(outputs)
+        self._steady = True
         out = F.parse_outputs(outputs)
         prev = self._prev
         c = self.c
@@ -148,6 +173,7 @@ class Cmax:
                 self._new_target(out.setpoint)
             elif out.setpoint * F.POSITION_UNIT_M != c[L.C_TARGET]:
                 self._refuse_target()
+                self._steady = False    # a refusal repeats (and is counted) every cycle
         if not out.bit(F.START):
             self.ack = False
         self._prev = out
@@ -208,29 +234,32 @@ class Cmax:
 
     def _inputs(self, out: F.Outputs) -> bytes:
         c = self.c
-        tol = self.cfg["tolerance"]
-        scon = F.bits(F.S_24VL)
+        tol = self._tol
+        word = _S_CONST | (out.ccon & _OPM_MASK)
         if self.enabled:
-            scon |= F.bits(F.S_ENABLED)
+            word |= 1 << F.S_ENABLED
         if self.open:
-            scon |= F.bits(F.S_OPEN)
+            word |= 1 << F.S_OPEN | 1 << F.S_HALT
         if self.warning:
-            scon |= F.bits(F.S_WARN)
+            word |= 1 << F.S_WARN
         if self.fault:
-            scon |= F.bits(F.S_FAULT)
-        scon |= out.ccon & (F.bits(F.OPM1) | F.bits(F.OPM2))
-        word = scon
+            word |= 1 << F.S_FAULT
+        if self.ack:
+            word |= 1 << F.S_ACK
+        xm, vh = c[L.C_XM], c[L.C_VH]
         mc = c[L.C_REACHED] != 0.0 and not self.homing
-        flags = [(self.open, F.S_HALT), (self.ack, F.S_ACK), (mc, F.S_MC),
-                 (abs(c[L.C_VH]) > self.cfg["standstill_velocity"], F.S_MOV),
-                 (abs(c[L.C_XN] - c[L.C_XM]) > 5.0 * tol, F.S_DEV),
-                 (mc and abs(c[L.C_TARGET] - c[L.C_XM]) > tol, F.S_STILL), (self.ref, F.S_REF)]
-        for on, n in flags:
-            if on:
-                word |= 1 << n
-        speed = round(100.0 * c[L.C_VH] / self.cfg["velocity"])
-        pos = round(c[L.C_XM] / F.POSITION_UNIT_M)
-        return F.pack_inputs(word & 0xFF, word >> 8, out.cdir, speed, pos)
+        if mc:
+            word |= 1 << F.S_MC
+            if abs(c[L.C_TARGET] - xm) > tol:
+                word |= 1 << F.S_STILL
+        if abs(vh) > self._vstill:
+            word |= 1 << F.S_MOV
+        if abs(c[L.C_XN] - xm) > 5.0 * tol:
+            word |= 1 << F.S_DEV
+        if self.ref:
+            word |= 1 << F.S_REF
+        return F.pack_inputs(word & 0xFF, word >> 8, out.cdir, round(self._speed_scale * vh),
+                             round(xm / F.POSITION_UNIT_M))
 
     @property
     def status_word(self) -> int:
