@@ -1,0 +1,61 @@
+"""The CLI: cue CSV columns, fidelity report schema, exit codes and one-line errors."""
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+
+from hil.cli import main
+
+
+def test_cue_appendix_d_columns(tmp_path, capsys):
+    out = tmp_path / "c.csv"
+    assert main(["cue", "synthetic", "--cueing", "appendix-d", "--out", str(out)]) == 0
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == ["t_s", "longitudinal", "lateral", "vertical", "roll", "pitch", "yaw", "roll_x1000",
+                       "pitch_x1000", "heave_x1000", "actuator1_plus71", "actuator2_plus71", "actuator3_plus71"]
+    assert rows[1][-3:] == ["72", "115", "115"]
+    t = np.array([float(r[0]) for r in rows[1:]])
+    assert np.allclose(np.diff(t), 0.01)
+
+
+def test_cue_3dof_columns(tmp_path):
+    out = tmp_path / "c.csv"
+    assert main(["cue", "synthetic", "--cueing", "3dof", "--out", str(out)]) == 0
+    hdr = next(csv.reader(out.open()))
+    assert hdr[:7] == ["t_s", "fx_mps2", "fy_mps2", "fz_mps2", "roll_rad", "pitch_rad", "yaw_rad"]
+    assert hdr[7:] == ["platform_heave_m", "platform_roll_rad", "platform_pitch_rad", "stroke1_mm",
+                       "stroke2_mm", "stroke3_mm"]
+
+
+def test_bad_input_exit_2_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t_s,fx_mps2\n0,1\n")
+    assert main(["cue", str(bad), "--cueing", "3dof", "--out", str(tmp_path / "o.csv")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bad.csv:1" in err[0] and "Traceback" not in err[0]
+    assert main(["cue", "synthetic", "--cueing", "nosuch", "--out", str(tmp_path / "o.csv")]) == 2
+    assert main(["send", "synthetic", "--to", "192.0.2.7"]) == 2       # non-loopback refused
+    assert "allow-motion" in capsys.readouterr().err
+
+
+def test_bad_config_names_file_and_key(tmp_path, capsys):
+    cfg = tmp_path / "m.yaml"
+    cfg.write_text("mode: 3dof\ntilt:\n  omega_n_radps: -1\n")
+    assert main(["cue", "synthetic", "--cueing", str(cfg), "--out", str(tmp_path / "o.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "m.yaml" in err and "tilt.omega_n_radps" in err
+
+
+def test_fidelity_report(tmp_path):
+    rc = main(["fidelity", "synthetic", "--report", str(tmp_path)])
+    rep = json.loads((tmp_path / "report.json").read_text())
+    assert rc == (0 if rep["outcome"] == "PASS" else 1)
+    assert {"run", "measurements", "outcome"} <= set(rep)
+    for m in rep["measurements"]:
+        assert set(m) == {"name", "value", "units", "low", "high", "outcome"}
+    names = {m["name"] for m in rep["measurements"]}
+    assert "3dof.fx.rmse" in names and "6dof.wz.corr" in names and "2dof.actuator1.max_velocity_mps" in names
+    for c in ("fx", "fy", "fz", "wx", "wy", "wz"):
+        assert (tmp_path / f"fidelity_{c}.png").stat().st_size > 1000
