@@ -51,7 +51,14 @@ def derive(samples: np.ndarray, source: str = "") -> Stream:
     keep = np.ones(len(t), bool)
     last = -np.inf
     breaks = np.zeros(len(t), bool)
+    seen: set[bytes] = set()
     for k in range(len(t)):
+        key = s[k].tobytes()
+        if key in seen:           # the very same packet again (UDP duplicate), wherever it arrives
+            keep[k] = False
+            counts["duplicates"] += 1
+            continue
+        seen.add(key)
         if not np.isfinite(t[k]):
             continue
         if t[k] < last - 1.0:

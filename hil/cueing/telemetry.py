@@ -236,11 +236,31 @@ def write_xsim_csv(path, stream: Stream) -> None:
             w.writerow([f"{t:.2f}"] + [int(v) for v in r])
 
 
+def _live_udp(spec: str) -> Stream:
+    """'udp[:PORT[:SECONDS]]': listen on 127.0.0.1:PORT (default 20777) for SECONDS (default 60)."""
+    from hil.cueing import codemasters
+    parts = spec.split(":")
+    try:
+        port = int(parts[1]) if len(parts) > 1 and parts[1] else codemasters.DEFAULT_PORT
+        seconds = float(parts[2]) if len(parts) > 2 else 60.0
+    except ValueError:
+        raise TelemetryError(spec, "live LAP is udp[:PORT[:SECONDS]]") from None
+    try:
+        samples = codemasters.receive_udp(seconds, port)
+    except OSError as exc:
+        raise TelemetryError(spec, f"cannot listen on UDP port {port}: {exc.strerror}") from None
+    if len(samples) < 2:
+        raise TelemetryError(spec, f"fewer than 2 Codemasters packets arrived in {seconds:g} s")
+    return codemasters.derive(samples, source=spec)
+
+
 def load_lap(lap: str | Path) -> Stream:
-    """Load a LAP: 'synthetic', a .npz / .f32le Codemasters capture, or a physical or X-Sim CSV."""
+    """Load a LAP: 'synthetic', 'udp[:PORT[:SECONDS]]' (live), a .npz / .f32le capture, or a CSV."""
     from hil.cueing import codemasters, synthetic
     if str(lap) == "synthetic":
         return synthetic.synthetic_lap()
+    if str(lap).startswith("udp"):
+        return _live_udp(str(lap))
     path = Path(lap)
     if not path.exists():
         raise TelemetryError(path, "no such file (LAP is 'synthetic' or a .npz/.f32le/.csv path)")

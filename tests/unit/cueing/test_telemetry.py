@@ -60,7 +60,7 @@ def test_duplicates_dropped_and_counted_jitter_resampled():
     f = np.tile([0.0, 0.0, 9.81], (7, 1))
     f[:, 0] = t * 100                         # a ramp survives linear resampling exactly
     s = sanitize_resample(t, f, np.zeros((7, 3)))
-    assert s.counts["duplicates"] == 1
+    assert s.counts["duplicates"] == 2 and s.counts["resets"] == 0
     assert np.allclose(np.diff(s.t_s), 0.01)
     assert s.f_mps2[:, 0] == pytest.approx(100 * (s.t_s + 0.0), abs=1e-9)
 
@@ -143,3 +143,28 @@ def test_synthetic_lap_is_deterministic_and_plausible():
     assert np.array_equal(a.f_mps2, b.f_mps2)
     assert 60 <= a.t_s[-1] <= 200
     assert np.max(np.abs(a.f_mps2[:, :2])) < 12 and np.abs(np.mean(a.f_mps2[:, 2]) - 9.81) < 0.1
+
+
+def test_live_udp_packets_on_loopback(dr2_npz):
+    import socket
+
+    from hil.cueing import codemasters
+    samples = np.load(dr2_npz)["samples"].T[:300].astype("<f4")
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    for row in samples:
+        tx.sendto(row.tobytes(), rx.getsockname())
+    tx.sendto(samples[10].tobytes(), rx.getsockname())     # a late duplicate packet
+    tx.sendto(samples[-1].tobytes(), rx.getsockname())     # an adjacent duplicate
+    tx.sendto(b"short", rx.getsockname())                   # not a Codemasters packet: ignored
+    tx.close()
+    ticks = iter(np.arange(0, 100, 0.05))
+    got = codemasters.receive_udp(0.5, sock=rx, clock=lambda: next(ticks))
+    rx.close()
+    assert got.shape == (302, 66)
+    s = codemasters.derive(got)
+    ref = codemasters.derive(samples.astype(float))
+    assert s.counts["duplicates"] == 2 and s.counts["resets"] == 0
+    assert np.array_equal(s.f_mps2, ref.f_mps2)
