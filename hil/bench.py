@@ -39,6 +39,10 @@ class RunFaults:
     encoder_fault_at_s: float | None = None
     encoder_axis: int = 1
 
+    def rig_events(self) -> dict:
+        """The rig-side faults still to come, as {name: time_s}; consumed by :func:`apply_rig_faults`."""
+        return {"supply": self.supply_drop_at_s, "encoder": self.encoder_fault_at_s}
+
     def describe(self) -> dict:
         """The switched-on faults, for the report's metadata."""
         out = {}
@@ -53,6 +57,17 @@ class RunFaults:
         if self.encoder_fault_at_s is not None:
             out["encoder_fault"] = f"axis {self.encoder_axis} at {self.encoder_fault_at_s:g} s"
         return out
+
+
+def apply_rig_faults(rig: VirtualRig, faults: RunFaults, events: dict, t_s: float) -> None:
+    """Inject each rig fault of ``events`` whose time has come at ``t_s`` [s], once."""
+    for name, at in events.items():
+        if at is not None and t_s >= at:
+            if name == "supply":
+                rig.set_supply_pressure(faults.supply_bar)
+            else:
+                rig.inject_encoder_fault(faults.encoder_axis)
+            events[name] = None
 
 
 @dataclass
@@ -166,7 +181,7 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
     k_frame, refused, stalled, generated = 0, np.zeros(3, dtype=np.int64), 0, 0
     cmd = np.array([70.0, 70.0, 70.0, 0.0, 0.0, 0.0])
     field_names = [f"stroke{k}_mm" for k in (1, 2, 3)]
-    events = {"supply": faults.supply_drop_at_s, "encoder": faults.encoder_fault_at_s}
+    events = faults.rig_events()
     stall = (faults.stall_at_s, faults.stall_at_s + faults.stall_ms / 1e3) if faults.stall_at_s is not None else None
     end_t = None
     last_report = -1.0
@@ -191,13 +206,7 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
             for i, name in enumerate(field_names):
                 if name in vals and not 10 <= vals[name] & 0xFF <= 130:
                     refused[i] += 1
-        for name, at in events.items():
-            if at is not None and rt - lap_rel >= at:
-                if name == "supply":
-                    rig.set_supply_pressure(faults.supply_bar)
-                else:
-                    rig.inject_encoder_fault(faults.encoder_axis)
-                events[name] = None
+        apply_rig_faults(rig, faults, events, rt - lap_rel)
         rig.step_scan()
         # record
         if tape.n == len(tape.t):

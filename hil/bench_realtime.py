@@ -58,16 +58,11 @@ def cmd_rig(args) -> int:
                                               args.easyip_port, args.coupling, faults.wire)
     except (RigConfigError, StlError, ConfigError, ValueError, OSError) as exc:
         return _fail(str(exc))
-    events = {"supply": faults.supply_drop_at_s, "encoder": faults.encoder_fault_at_s}
+    from .bench import apply_rig_faults
+    events = faults.rig_events()
 
     def step(_t: float) -> None:
-        for name, at in events.items():
-            if at is not None and rig.t_s >= at:
-                if name == "supply":
-                    rig.set_supply_pressure(faults.supply_bar)
-                else:
-                    rig.inject_encoder_fault(faults.encoder_axis)
-                events[name] = None
+        apply_rig_faults(rig, faults, events, rig.t_s)
         rig.step_scan()
 
     loop = RealtimeLoop(step, rig.scan_s, [easyip])
