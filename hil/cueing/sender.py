@@ -64,18 +64,30 @@ class SendStats:
                 "max_ms": float(j.max()), "late_p99_ms": float(np.percentile(late, 99))}
 
 
-def _sleep_until(deadline: float, clock, sleep) -> None:
-    """Sleep coarsely to 1 ms before the deadline, then sleep the remainder (works on a fake clock)."""
+def _sleep_until(deadline: float, clock, sleep, spin: bool) -> None:
+    """Sleep to ~1 ms before the deadline, then spin on the clock (real clocks) or sleep the rest."""
     while True:
         left = deadline - clock()
         if left <= 0:
             return
-        sleep(left - 0.001 if left > 0.002 else left)
+        if left > 0.0012:
+            sleep(left - 0.001)
+        elif spin:
+            while clock() < deadline:
+                pass
+            return
+        else:
+            sleep(left)
 
 
 def send(source: FrameSource, addr: tuple[str, int], clock=time.monotonic, sleep=time.sleep,
-         sock: socket.socket | None = None, progress=None, max_frames: int | None = None) -> SendStats:
-    """Stream the source's frames to addr at 100 Hz on absolute deadlines; Ctrl-C parks the rig."""
+         sock: socket.socket | None = None, progress=None, max_frames: int | None = None,
+         spin: bool | None = None) -> SendStats:
+    """Stream the source's frames to addr at 100 Hz on absolute deadlines; Ctrl-C parks the rig.
+
+    `spin` busy-waits the last millisecond (default: only on the real monotonic clock).
+    """
+    spin = (clock is time.monotonic) if spin is None else spin
     own = sock is None
     sock = sock or socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     stats = SendStats()
@@ -87,7 +99,7 @@ def send(source: FrameSource, addr: tuple[str, int], clock=time.monotonic, sleep
     def emit(data: bytes) -> None:
         nonlocal k
         deadline = t0 + k * DT_S
-        _sleep_until(deadline, clock, sleep)
+        _sleep_until(deadline, clock, sleep, spin)
         now = clock()
         late = now - deadline
         if late > DT_S:
