@@ -136,16 +136,19 @@ def preroll_frames(start_strokes, first_strokes, layout: FrameLayout, hold_s: fl
     zero point: without this lead-in the first frame is a 59 mm step. The ramp keeps to the
     sender's Table 5-1 ramp limits; then the first strokes are held for ``hold_s``.
     """
-    from .cueing.source import Frame, ramp_mm
+    from .cueing.source import ramp_mm
     pts = [tuple(int(round(v)) for v in p) for p in ramp_mm(start_strokes, first_strokes)]
     pts += [tuple(first_strokes)] * int(round(hold_s / FRAME_S))
-    out = []
-    for k, s in enumerate(pts):
-        vals = {"stroke1_mm": s[0], "stroke2_mm": s[1], "stroke3_mm": s[2], "roll_mrad": 0, "pitch_mrad": 0,
-                "heave_mm": 0}
-        out.append(Frame(k * FRAME_S, (0.0, 0.0, 0.0), s, layout.encode({f: v for f, v in vals.items()
-                                                                           if f in layout.fields}), "preroll"))
-    return out
+    return [strokes_frame(layout, k * FRAME_S, s, "preroll") for k, s in enumerate(pts)]
+
+
+def strokes_frame(layout: FrameLayout, t_s: float, strokes, phase: str):
+    """A Frame at ``t_s`` carrying ``strokes`` [mm] (pose words zero), encoded to ``layout``."""
+    from .cueing.source import Frame
+    s = tuple(int(v) for v in strokes)
+    vals = {"stroke1_mm": s[0], "stroke2_mm": s[1], "stroke3_mm": s[2], "roll_mrad": 0, "pitch_mrad": 0,
+            "heave_mm": 0}
+    return Frame(t_s, (0.0, 0.0, 0.0), s, layout.encode({f: v for f, v in vals.items() if f in layout.fields}), phase)
 
 
 def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFaults(),

@@ -69,6 +69,7 @@ class VirtualRig:
         for i, ax in enumerate(self.axes):
             station.plug(i + 1, ax)
         self.t_s = 0.0
+        self._layout = None
 
     @classmethod
     def from_files(cls, program: str | Path, rig_yaml: str | Path = DEFAULT_RIG, platform: str = "3dof",
@@ -106,12 +107,13 @@ class VirtualRig:
 
     # --- inputs -------------------------------------------------------------------------------
     def push_frame(self, strokes_mm: tuple[int, int, int], pose: tuple[int, int, int] = (0, 0, 0)) -> bytes:
-        """Queue one 18-byte USO datagram (stroke words big-endian at bytes 4, 10, 16) for CFM 2."""
-        parts = []
-        for k in range(3):
-            parts.append(b"A" + str(k + 1).encode() + int(pose[k]).to_bytes(2, "big", signed=True)
-                         + int(strokes_mm[k]).to_bytes(2, "big"))
-        data = b"".join(parts)
+        """Queue one USO datagram (the frame YAML's layout) carrying strokes [mm] for CFM 2."""
+        from .cueing.frame import load_layout
+        if self._layout is None:
+            self._layout = load_layout()
+        vals = {"stroke1_mm": strokes_mm[0], "stroke2_mm": strokes_mm[1], "stroke3_mm": strokes_mm[2],
+                "roll_mrad": pose[0], "pitch_mrad": pose[1], "heave_mm": pose[2]}
+        data = self._layout.encode({k: int(v) for k, v in vals.items() if k in self._layout.fields})
         self.station.receiver.push(data)
         return data
 

@@ -13,9 +13,8 @@ import numpy as np
 
 from ..axis.fhpp import S_MC
 from ..axis.measure import single_axis_program
-from ..bench import BenchRun, RunFaults, run_lockstep
+from ..bench import BenchRun, RunFaults, run_lockstep, strokes_frame
 from ..cueing.frame import FrameLayout, load_layout
-from ..cueing.source import Frame
 from ..rig import DEFAULT_RIG, VirtualRig
 from . import signals
 from .measurement import TestResult
@@ -34,16 +33,10 @@ SRC_OVER = "issue 3: no overshoot past the 1 mm band after first entry"
 SRC_OSC = "issue 3: no sustained oscillation after MC (at most one encoder count either way)"
 
 
-def step_frames(layout: FrameLayout, s_from: int, s_to: int, settle_s: float, hold_s: float) -> list[Frame]:
+def step_frames(layout: FrameLayout, s_from: int, s_to: int, settle_s: float, hold_s: float) -> list:
     """Frames every 10 ms: all strokes at s_from for settle_s, then at s_to for hold_s [mm, s]."""
-    out = []
     n1, n2 = int(round(settle_s / FRAME_S)), int(round(hold_s / FRAME_S))
-    for k in range(n1 + n2):
-        s = s_from if k < n1 else s_to
-        vals = {"stroke1_mm": s, "stroke2_mm": s, "stroke3_mm": s, "roll_mrad": 0, "pitch_mrad": 0, "heave_mm": 0}
-        data = layout.encode({f: v for f, v in vals.items() if f in layout.fields})
-        out.append(Frame(k * FRAME_S, (0.0, 0.0, 0.0), (s, s, s), data, "step"))
-    return out
+    return [strokes_frame(layout, k * FRAME_S, (s_from if k < n1 else s_to,) * 3, "step") for k in range(n1 + n2)]
 
 
 def step_rig(axis: int, rig_yaml: str | Path = DEFAULT_RIG, program: str | Path | None = None,
