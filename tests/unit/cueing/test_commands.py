@@ -59,3 +59,32 @@ def test_fidelity_report(tmp_path):
     assert "3dof.fx.rmse" in names and "6dof.wz.corr" in names and "2dof.actuator1.max_velocity_mps" in names
     for c in ("fx", "fy", "fz", "wx", "wy", "wz"):
         assert (tmp_path / f"fidelity_{c}.png").stat().st_size > 1000
+
+
+def test_send_streams_a_short_lap_over_loopback(tmp_path, capsys):
+    import socket
+
+    from hil.cueing.frame import load_layout
+    lap = tmp_path / "short.csv"
+    rows = ["t_s,fx_mps2,fy_mps2,fz_mps2,roll_rad,pitch_rad,yaw_rad"]
+    rows += [f"{0.01 * k:.2f},{2.0 if k > 20 else 0.0},0.5,-9.81,0.02,0.01,0" for k in range(100)]
+    lap.write_text("\n".join(rows) + "\n")
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+    rx.settimeout(0.5)
+    port = rx.getsockname()[1]
+    try:
+        assert main(["send", str(lap), "--to", f"127.0.0.1:{port}", "--cueing", "3dof"]) == 0
+        got = []
+        while True:
+            try:
+                got.append(rx.recv(64))
+            except TimeoutError:
+                break
+    finally:
+        rx.close()
+    layout = load_layout()
+    strokes = [tuple(layout.decode(g)[f"stroke{i}_mm"] for i in (1, 2, 3)) for g in got]
+    assert len(strokes) > 100 and strokes[0] == (70, 70, 70) and strokes[-1] == (70, 70, 70)
+    assert "overruns" in capsys.readouterr().out
