@@ -121,7 +121,7 @@ class _Tape:
         self.C = np.zeros((n, 3, L.N_C))
         self.words = np.zeros((n, 9), dtype=np.int64)   # R106..R108, setpoint words, status words
         self.cmd = np.zeros((n, 6))                     # commanded strokes, pose (roll, pitch, heave)
-        self.counters = np.zeros((n, 3), dtype=np.int64)
+        self.counters = np.zeros((n, 4), dtype=np.int64)   # received, lost, refused, lap-sample index
 
     def grow(self):
         for name in ("t", "S", "C", "words", "cmd", "counters"):
@@ -153,13 +153,15 @@ def strokes_frame(layout: FrameLayout, t_s: float, strokes, phase: str):
 
 def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFaults(),
                  layout: FrameLayout | None = None, settle_s: float = 1.0, startup_limit_s: float = 15.0,
-                 progress=None, preroll: bool = True) -> BenchRun:
+                 progress=None, preroll: bool = True, lap_signals: dict | None = None) -> BenchRun:
     """Run the rig with a frame sequence (objects with t_s, pose, strokes, frame_bytes) [s, mm].
 
     The rig first starts up with no frames (the program's P1), is brought to the first strokes
     by :func:`preroll_frames` (unless ``preroll`` is False), and the first lap frame is sent at
-    ``lap_start_s``; fault times count from there. After the last frame the run goes on for ``settle_s``. ``progress``,
-    if given, is called with the fraction done (0..1) now and then.
+    ``lap_start_s``; fault times count from there. ``lap_signals`` ({channel: (units, values)},
+    one value per frame of phase "lap", e.g. the vestibular channels of the cueing) are recorded
+    on the same time base, each held from its frame's send time. After the last frame the run
+    goes on for ``settle_s``. ``progress``, if given, is called with the fraction done (0..1).
     """
     layout = layout or load_layout()
     wire = Wire(faults.wire)
@@ -181,7 +183,7 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
     mem = rig.station.memory
     R, O = mem.areas["R"], mem.areas["O"]
     setpoint_words = [rig.station.slot_word(k) + 2 for k in (1, 2, 3)]
-    k_frame, refused, stalled, generated = 0, np.zeros(3, dtype=np.int64), 0, 0
+    k_frame, refused, stalled, generated, lap_idx = 0, np.zeros(3, dtype=np.int64), 0, 0, -1
     cmd = np.array([70.0, 70.0, 70.0, 0.0, 0.0, 0.0])
     field_names = [f"stroke{k}_mm" for k in (1, 2, 3)]
     events = faults.rig_events()
@@ -194,6 +196,8 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
             st, fr = sched[k_frame]
             k_frame += 1
             generated += 1
+            if fr.phase == "lap":
+                lap_idx += 1
             if stall is not None and stall[0] <= st - lap_rel < stall[1]:
                 stalled += 1
                 continue
@@ -223,7 +227,7 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
         w[3], w[4], w[5] = O[setpoint_words[0]], O[setpoint_words[1]], O[setpoint_words[2]]
         w[6], w[7], w[8] = rig.axes[0].status_word, rig.axes[1].status_word, rig.axes[2].status_word
         tape.cmd[j] = cmd
-        tape.counters[j] = (receiver.stats.received, wire.stats.lost, refused.sum())
+        tape.counters[j] = (receiver.stats.received, wire.stats.lost, refused.sum(), lap_idx)
         tape.n += 1
         if progress and rt - last_report >= 1.0:
             last_report = rt
@@ -242,17 +246,18 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
         "datagrams_superseded": receiver.stats.superseded, "datagrams_copied": rig.station.udp.stats.copied,
         "refused_by_window": [int(v) for v in refused], "frames_preroll": len(pre),
     }
-    rec = _recording(tape, rig)
+    rec = _recording(tape, rig, lap_signals or {})
     meta = {"startup_s": startup_s, "lap_start_s": lap_start, "preroll_frames": len(pre), "driven_axes": list(axes),
             "scan_s": rig.scan_s, "faults": faults.describe()}
     return BenchRun(rec, counts, startup_s, lap_start, t_run0 + (end_t or 0.0), axes, meta)
 
 
-def _recording(tape: _Tape, rig: VirtualRig) -> Recorder:
+def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
     """Channels (units in the names' conventions of hil.recorder) from the tape."""
     n = tape.n
     extra = {f"a{k}.{name}": u for k in (1, 2, 3) for name, u in
              (("target_mm", "mm"), ("piston_mm", "mm"), ("mode", "1"), ("switches", "1"), ("spool", "1"))}
+    extra.update({name: units for name, (units, _) in lap_signals.items()})
     rec = Recorder(bench_channels(3, extra=extra), capacity=max(n, 1), metadata={"time_base": "PLC scan"})
     S, C, W = tape.S[:n], tape.C[:n], tape.words[:n]
     patm = rig.P[:, L.P_PATM]
@@ -278,6 +283,10 @@ def _recording(tape: _Tape, rig: VirtualRig) -> Recorder:
     cols["pose.heave_m"] = tape.cmd[:n, 5]
     cols["plc.frames_received"] = tape.counters[:n, 0].astype(float)
     cols["plc.frames_refused"] = tape.counters[:n, 2].astype(float)
+    idx = tape.counters[:n, 3]
+    for name, (_, values) in lap_signals.items():
+        v = np.asarray(values, float)
+        cols[name] = np.where(idx >= 0, v[np.clip(idx, 0, len(v) - 1)], np.nan) if len(v) else np.full(n, np.nan)
     block = np.column_stack([cols.get(name, np.full(n, np.nan)) for name in rec.channels])
     rec.extend(block)
     return rec

@@ -5,6 +5,8 @@ import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
+
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 REPO = Path(__file__).resolve().parent.parent
 PROGRAMS = {"2dof": REPO / "fixtures" / "plc" / "appendix_c.awl", "3dof": REPO / "fixtures" / "plc" / "three_axis.awl"}
@@ -95,8 +97,10 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
     source = FrameSource(stream, mode)
     rig = VirtualRig.from_files(program or PROGRAMS[platform], rig_yaml, platform=platform, coupling=coupling)
     frames = list(source)
+    signals = vestibular_channels(stream, source.result)
     with ProgressBar(100, f"lap {Path(str(lap)).name} {mode}/{platform}", enabled=None if progress else False) as bar:
-        run = run_lockstep(rig, frames, faults, source.layout, progress=lambda f: bar.update(int(100 * f)))
+        run = run_lockstep(rig, frames, faults, source.layout, progress=lambda f: bar.update(int(100 * f)),
+                           lap_signals=signals)
     run.metadata.update(lap=str(lap), cueing=mode, platform=platform, program=str(program or PROGRAMS[platform]),
                         coupling_n_per_m=rig.platform.coupling_n_per_m, telemetry_counts=dict(stream.counts))
     result = lap_measurements(run, f"live lap {Path(str(lap)).name} ({mode}, {platform})", fault_findings(run, faults))
@@ -113,6 +117,22 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
                             f"{rear[k + '.rear_oscillation_freq_hz'].value:.2f} Hz, "
                             f"{int(rear[k + '.fault_events'].value)} fault(s)" for k in ("a2", "a3")))
     return run, result
+
+
+def vestibular_channels(stream, result) -> dict:
+    """Sensed vehicle and sensed simulator motion (seed Tables 4-1, 4-2) per 10 ms lap sample."""
+    from .cueing.fidelity import CHANNELS, simulator_motion, vehicle_motion
+    from .cueing.vestibular import Vestibular
+    vest = Vestibular(0.01)
+    f_v, w_v = vehicle_motion(stream)
+    f_s, w_s = simulator_motion(result)
+    veh = np.column_stack([vest.sense_force(f_v), vest.sense_rotation(w_v)])
+    sim = np.column_stack([vest.sense_force(f_s), vest.sense_rotation(w_s)])
+    out = {}
+    for i, (c, units) in enumerate(CHANNELS):
+        out[f"vest.vehicle_{c}"] = (units, veh[:, i])
+        out[f"vest.sim_{c}"] = (units, sim[:, i])
+    return out
 
 
 def head(stream, seconds: float):
