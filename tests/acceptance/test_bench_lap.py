@@ -29,6 +29,12 @@ def test_synthetic_lap_2dof_passes(report_dir):
     assert _value(result, "a1.tracking_p95_mm").value < P95_LIMIT_MM
     c = run.counts
     assert c["frames_sent"] == c["frames_received"] + c["frames_lost"] == c["frames_generated"]
+    rec = run.recording
+    lap = rec.t > run.lap_start_s + 0.01
+    for ch in ("vest.vehicle_fx", "vest.sim_fx", "vest.vehicle_wy", "vest.sim_wy", "pose.pitch_rad"):
+        assert np.all(np.isfinite(rec[ch][lap])), ch
+    # the otolith passes a sustained surge force (gain K = 0.4 at DC, Table 4-2): sensed is non-trivial
+    assert np.nanmax(np.abs(rec["vest.vehicle_fx"])) > 0.17
 
 
 def test_dr2_lap_2dof_passes(dr2_npz, report_dir):
