@@ -168,3 +168,31 @@ def test_live_udp_packets_on_loopback(dr2_npz):
     ref = codemasters.derive(samples.astype(float))
     assert s.counts["duplicates"] == 2 and s.counts["resets"] == 0
     assert np.array_equal(s.f_mps2, ref.f_mps2)
+
+
+def _packets(n=300, dt=0.015):
+    pk = np.zeros((n, 66))
+    pk[:, 0] = 50 + dt * np.arange(n)
+    pk[:, 4] = 10.0 * dt * np.arange(n)        # driving along game x at 10 m/s
+    pk[:, 7] = pk[:, 8] = 10.0
+    pk[:, 13] = 1.0                             # right = game +z, forward = game +x: right x forward = up
+    pk[:, 14] = 1.0
+    return pk
+
+
+def test_teleport_detected_counted_and_faded():
+    pk = _packets()
+    pk[150:, 4] += 500.0                        # the car is moved 500 m in one packet
+    pk[150:, 8] = -10.0                         # and now drives the other way: a velocity step
+    s = codemasters.derive(pk)
+    assert s.counts["teleports"] == 1 and s.counts["resets"] == 0
+    assert np.all(np.abs(s.f_mps2[:, 0]) < 1.0)     # no dV/dt spike across the joint
+    assert np.max(np.abs(s.f_mps2[:, 2] - 9.80665)) < 0.004   # fades towards the neutral 9.81
+
+
+def test_game_clock_reset_counted():
+    pk = _packets()
+    pk[200:, 0] -= 20.0
+    s = codemasters.derive(pk)
+    assert s.counts["resets"] == 1
+    assert np.allclose(np.diff(s.t_s), 0.01)
