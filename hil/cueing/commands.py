@@ -37,7 +37,8 @@ def cmd_send(args) -> int:
     j = stats.jitter()
     print(f"sent {stats.frames} frames to {addr}:{port}; overruns {stats.overruns}; period jitter "
           f"p50 {j['p50_ms']:.3f} ms p99 {j['p99_ms']:.3f} ms max {j['max_ms']:.3f} ms"
-          + ("; interrupted, rig parked at 70 mm" if stats.interrupted else ""))
+          + ("; interrupted, rig parked at 70 mm" if stats.interrupted else "")
+          + f"; telemetry counts {source.stream.counts}")
     return EXIT_FAIL if stats.interrupted else EXIT_PASS
 
 
