@@ -21,7 +21,7 @@ from hil.report_html import render_html
 from hil.report_plots import TABLE_5_1, plot_channels, plot_motion_limits, plot_step, plot_tracking
 
 #: report kinds; "step" adds the Fig 3-9 style step-response plot
-KINDS = ("lap", "step", "bench")
+KINDS = ("lap", "step", "bench", "fidelity")
 #: the CMAX position tolerance of seed Table 3-1 (mm)
 TOLERANCE_MM = 1.0
 #: stroke about which Table 5-1 position is measured: reference zero point 70 mm (seed 6.2, Fig 6-14)
@@ -57,7 +57,7 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
                  out_dir: str | Path, kind: str = "lap", *, tolerance_mm: float = TOLERANCE_MM,
                  stroke_ref_mm: float = STROKE_REF_MM, limits: Mapping[str, float] | None = None,
                  smooth_s: float | None = 0.02, max_points: int = 4000,
-                 extra_plots: Sequence[tuple[str, Sequence[str]]] = (),
+                 extra_plots: Sequence[tuple] = (),
                  save_recording: bool = False, time_channel: str = "t_s") -> ReportFiles:
     """Write report.json, per-actuator PNGs and index.html into ``out_dir``; return the paths.
 
@@ -66,8 +66,9 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
     ``a{k}_tracking.png`` (needs ``a{k}.nominal_mm``; band = +-``tolerance_mm``, Table 3-1),
     ``a{k}_motion.png`` (stroke - ``stroke_ref_mm`` in m, velocity, acceleration from
     ``signals.derivatives(smooth_s)`` against Table 5-1 ``limits``), and for ``kind="step"``
-    ``a{k}_step.png`` (seed Fig 3-9 style). ``extra_plots`` are (title, channel names) drawn vs
-    time into ``extra_{i}.png``. ``save_recording`` also writes ``recording.npz`` next to them.
+    ``a{k}_step.png`` (seed Fig 3-9 style). ``extra_plots`` are (title, channel names[, file
+    stem]) drawn vs time into ``<stem>.png`` (default ``extra_{i}``). ``save_recording`` also
+    writes ``recording.npz`` next to them.
     """
     if kind not in KINDS:
         raise ValueError(f"report kind {kind!r}: expected one of {', '.join(KINDS)}")
@@ -102,7 +103,9 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
                 captions.append((f"Actuator {k}: stroke about {stroke_ref_mm:g} mm, velocity and "
                                  f"acceleration against Table 5-1 (smoothing {smooth_s or 0:g} s)", p.name))
                 files.plots.append(p)
-        for i, (title, names) in enumerate(extra_plots):
+        for i, spec in enumerate(extra_plots):
+            title, names = spec[0], spec[1]
+            stem = spec[2] if len(spec) > 2 else f"extra_{i}"
             units = recording.units if isinstance(recording, Recorder) else {}
             cols = []
             for n in names:
@@ -110,7 +113,7 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
                 if y is None:
                     raise ValueError(f"extra plot {title!r}: unknown channel {n!r}")
                 cols.append((n, units.get(n, ""), y))
-            p = plot_channels(out / f"extra_{i}.png", t, cols, title, max_points)
+            p = plot_channels(out / f"{stem}.png", t, cols, title, max_points)
             captions.append((title, p.name))
             files.plots.append(p)
         if save_recording:

@@ -91,10 +91,11 @@ def cmd_fidelity(args) -> int:
         return _fail(str(exc))
     meta = {"command": "fidelity", "lap": str(args.lap), "platforms": list(platforms),
             "samples": len(stream), "sample_time_s": 0.01, "telemetry_counts": stream.counts}
-    report = write_report(ev, meta, Path(args.report))
-    print(f"fidelity {report['outcome']}: {sum(m['outcome'] == 'FAIL' for m in report['measurements'])} "
-          f"failed measurement(s); report in {args.report}/report.json")
-    return EXIT_PASS if report["outcome"] == "PASS" else EXIT_FAIL
+    from hil.acceptance import render_table
+    result = write_report(ev, meta, Path(args.report))
+    print(render_table(result))
+    print(f"report: {args.report}/index.html")
+    return result.exit_code
 
 
 def register(subparsers) -> None:

@@ -1,7 +1,6 @@
 """Fidelity: sensed vehicle motion vs sensed simulator motion per platform, scores and report."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -73,48 +72,37 @@ def evaluate(stream: Stream, platforms=("3dof", "6dof", "2dof")) -> dict:
     return out
 
 
-def measurements(ev: dict) -> list[dict]:
-    """Report measurements: Table 5-1 maxima (limited) for rig platforms, fidelity scores (no limits)."""
-    ms = []
+def measurements(ev: dict, meta: dict | None = None):
+    """The verdict: Table 5-1 maxima (limited) for rig platforms, fidelity scores (informational)."""
+    from hil.acceptance.measurement import TestResult
+    res = TestResult("vestibular fidelity", metadata=dict(meta or {}))
+    src = "seed Table 5-1: actuator position 0.1 m, velocity 0.2 m/s, acceleration 2 m/s^2"
     for name, p in ev["platforms"].items():
         if name != "6dof":
             for key, lim in TABLE_5_1.items():
                 for i, v in enumerate(p["limits"][key]):
-                    ms.append(_m(f"{name}.actuator{i + 1}.max_{key}", float(v), UNITS[key], -lim, lim))
+                    res.measure(f"{name}.actuator{i + 1}.max_{key}", float(v), UNITS[key], -lim, lim, src)
         for c, unit in CHANNELS:
             s = p["scores"][c]
-            ms.append(_m(f"{name}.{c}.rmse", s["rmse"], unit, None, None))
-            ms.append(_m(f"{name}.{c}.corr", s["corr"], "", None, None))
-            ms.append(_m(f"{name}.{c}.false_cues", s["false_cues"], "count", None, None))
-    return ms
+            res.measure(f"{name}.{c}.rmse", s["rmse"], unit, informational=True)
+            res.measure(f"{name}.{c}.corr", s["corr"], "1", informational=True)
+            res.measure(f"{name}.{c}.false_cues", s["false_cues"], "count", informational=True)
+    return res
 
 
-def _m(name, value, units, low, high) -> dict:
-    ok = (low is None or value >= low) and (high is None or value <= high)
-    return {"name": name, "value": value, "units": units, "low": low, "high": high,
-            "outcome": "PASS" if ok else "FAIL"}
-
-
-def write_report(ev: dict, meta: dict, out_dir: Path) -> dict:
-    """Write report.json and one PNG per channel into out_dir; returns the report dict."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    out_dir.mkdir(parents=True, exist_ok=True)
-    ms = measurements(ev)
-    report = {"run": meta, "measurements": ms,
-              "outcome": "PASS" if all(m["outcome"] == "PASS" for m in ms) else "FAIL"}
-    (out_dir / "report.json").write_text(json.dumps(report, indent=2))
+def write_report(ev: dict, meta: dict, out_dir: Path):
+    """report.json (the bench schema), index.html and one PNG per channel in out_dir; returns the verdict."""
+    from hil.report import write_report as write_bench_report
+    res = measurements(ev, meta)
     t = DT_S * np.arange(len(ev["vehicle"]))
+    cols = {"t_s": t}
+    plots = []
     for i, (c, unit) in enumerate(CHANNELS):
-        fig, ax = plt.subplots(figsize=(10, 3.5))
-        ax.plot(t, ev["vehicle"][:, i], "k", lw=1, label="vehicle (sensed)")
+        names = [f"vehicle.sensed_{c}"]
+        cols[names[0]] = ev["vehicle"][:, i]
         for name, p in ev["platforms"].items():
-            ax.plot(t, p["sensed"][:, i], lw=0.8, label=f"{name} (sensed)")
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel(f"sensed {c} [{unit}]")
-        ax.legend(loc="upper right", fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out_dir / f"fidelity_{c}.png", dpi=90)
-        plt.close(fig)
-    return report
+            cols[f"{name}.sensed_{c}"] = p["sensed"][:, i]
+            names.append(f"{name}.sensed_{c}")
+        plots.append((f"sensed {c} [{unit}]: vehicle against each platform", names, f"fidelity_{c}"))
+    write_bench_report(res, cols, out_dir, kind="fidelity", extra_plots=plots)
+    return res

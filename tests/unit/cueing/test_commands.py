@@ -52,9 +52,11 @@ def test_fidelity_report(tmp_path):
     rc = main(["fidelity", "synthetic", "--report", str(tmp_path)])
     rep = json.loads((tmp_path / "report.json").read_text())
     assert rc == (0 if rep["outcome"] == "PASS" else 1)
-    assert {"run", "measurements", "outcome"} <= set(rep)
+    assert {"metadata", "measurements", "outcome", "schema"} <= set(rep)
     for m in rep["measurements"]:
-        assert set(m) == {"name", "value", "units", "low", "high", "outcome"}
+        assert {"name", "value", "units", "low", "high", "outcome"} <= set(m)
+        assert m["outcome"] in ("PASS", "FAIL", "INFO")
+    assert rep["metadata"]["lap"] == "synthetic"
     names = {m["name"] for m in rep["measurements"]}
     assert "3dof.fx.rmse" in names and "6dof.wz.corr" in names and "2dof.actuator1.max_velocity_mps" in names
     for c in ("fx", "fy", "fz", "wx", "wy", "wz"):
