@@ -28,7 +28,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the `hil` command line; returns the process exit code (0 PASS, 1 FAIL, 2 bad input)."""
     args = build_parser().parse_args(argv)
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt:  # outside a command's own handling (e.g. during set-up): no traceback
+        print("hil: interrupted", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":
