@@ -7,7 +7,6 @@ client can read it. `hil bench` first proves the lap on the virtual rig, then st
 """
 from __future__ import annotations
 
-import signal
 import struct
 import sys
 import threading
@@ -41,6 +40,7 @@ def build_realtime_rig(program, rig_yaml, platform: str, bind: str, udp_port: in
         receiver = FaultyReceiver(udp, wire_faults, lambda: holder["rig"].t_s)
     rig = VirtualRig(Station.from_file(program, receiver=receiver), cfg, platform, coupling)
     holder["rig"] = rig
+    rig.warm_up()   # compile before the first deadline, not during it
     return rig, udp, EasyIpServer(rig.station.memory, bind, easyip_port)
 
 
@@ -66,17 +66,14 @@ def cmd_rig(args) -> int:
         rig.step_scan()
 
     loop = RealtimeLoop(step, rig.scan_s, [easyip])
-    signal.signal(signal.SIGINT, lambda *_: loop.stop())
-    signal.signal(signal.SIGTERM, lambda *_: loop.stop())
+    loop.stop_on_signals()
     print(f"hil rig: {program} ({args.platform}) | frames udp://{args.bind}:{udp.port} | "
           f"EasyIP udp://{args.bind}:{easyip.port} | scan {rig.scan_s * 1e3:g} ms", flush=True)
-    last = [0, 0.0]
 
     def status(t: float) -> None:
         if args.quiet:
             return
-        rate = (loop.stats.scans - last[0]) / max(t - last[1], 1e-9)
-        last[:] = [loop.stats.scans, t]
+        rate = loop.scan_rate(t)
         st = rig.state()
         pos = " ".join(f"{x * 1e3:6.2f}" for x in st.actual_m)
         print(f"t={t:7.1f}s scans/s={rate:5.0f} rx={udp.stats.received} OW130={rig.station.memory.word('OW130')} "

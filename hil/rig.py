@@ -81,6 +81,11 @@ class VirtualRig:
             cfg = cfg.with_axis(**axis_overrides)
         return cls(Station.from_file(program, frame_yaml=frame_yaml), cfg, platform, coupling, limit_refusal)
 
+    def warm_up(self) -> None:
+        """Compile (or load from numba's cache) the integrator without advancing anything."""
+        k_c, c_c, gamma = self.platform.coupling_n_per_m, self.c_coupling, self.platform.misalignment
+        advance(self.P, self.S, self.C, k_c, c_c, gamma, 0, self.substeps, self.dt_sub)
+
     # --- time ---------------------------------------------------------------------------------
     def step_scan(self, on_cycle=None) -> None:
         """One PLC scan (programs + backplane exchange), then the control cycles and physics of it.

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 
 from .loopback import LoopbackModule
@@ -58,18 +57,14 @@ def main(argv: list[str] | None = None) -> int:
     for k in range(1, min(args.loopback, len(station.slots)) + 1):
         station.plug(k, LoopbackModule(keep_history=False))
     loop = RealtimeLoop(station.scan, args.scan_ms / 1000.0, [easyip])
-    signal.signal(signal.SIGINT, lambda *_: loop.stop())
-    signal.signal(signal.SIGTERM, lambda *_: loop.stop())
+    loop.stop_on_signals()
     print(f"plc_emulator: {args.program} | frames udp://{args.bind}:{receiver.port} | "
           f"EasyIP udp://{args.bind}:{easyip.port} | scan {args.scan_ms:g} ms", flush=True)
-    last = [0, 0.0]
 
     def status(t: float) -> None:
         if args.quiet:
             return
-        scans = loop.stats.scans
-        rate = (scans - last[0]) / max(t - last[1], 1e-9)
-        last[:] = [scans, t]
+        rate = loop.scan_rate(t)
         rs, us = receiver.stats, station.udp.stats
         print(f"t={t:7.1f}s scans/s={rate:7.0f} rx={rs.received} used={rs.delivered} superseded={rs.superseded} "
               f"rejected(truncated={us.truncated} empty={us.empty}) OW130={station.memory.word('OW130')} "

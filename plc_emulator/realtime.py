@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import select
+import signal
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -62,6 +63,17 @@ class RealtimeLoop:
             if on_second and t >= next_report:
                 on_second(t)
                 next_report += 1.0
+
+    def stop_on_signals(self) -> None:
+        """Let SIGINT (Ctrl-C) and SIGTERM end the run cleanly after the current scan."""
+        signal.signal(signal.SIGINT, lambda *_: self.stop())
+        signal.signal(signal.SIGTERM, lambda *_: self.stop())
+
+    def scan_rate(self, t_s: float) -> float:
+        """Scans per second since the previous call (or the start), at run time ``t_s`` [s]."""
+        scans, t0 = getattr(self, "_rate_mark", (0, 0.0))
+        self._rate_mark = (self.stats.scans, t_s)
+        return (self.stats.scans - scans) / max(t_s - t0, 1e-9)
 
     def stop(self) -> None:
         """Ask the loop to end after the current scan (safe from a signal handler)."""

@@ -15,7 +15,7 @@ from .layout import (
 from .valve import chamber_flows
 
 
-@njit(fastmath=True)
+@njit(cache=True, fastmath=True)
 def physics_substep(P, S, k_c, c_c, gamma, dt):
     """Advance all axes one physics sub-step dt [s]; rear pair (rows 1, 2) coupled by k_c, c_c.
 
@@ -61,7 +61,7 @@ def physics_substep(P, S, k_c, c_c, gamma, dt):
         s[S_X] = x + v_new * dt
 
 
-@njit(fastmath=True)
+@njit(cache=True, fastmath=True)
 def advance(P, S, C, k_c, c_c, gamma, n_cycles, n_sub, dt_sub):
     """Run n_cycles CMAX control cycles, each followed by n_sub physics sub-steps of dt_sub [s]."""
     n = P.shape[0]
@@ -78,7 +78,7 @@ def advance(P, S, C, k_c, c_c, gamma, n_cycles, n_sub, dt_sub):
             physics_substep(P, S, k_c, c_c, gamma, dt_sub)
 
 
-@njit(fastmath=True)
+@njit(cache=True, fastmath=True)
 def physics_only(P, S, k_c, c_c, gamma, n_sub, dt_sub):
     """Advance only the physics n_sub sub-steps (valve commands as they are); for benchmarks."""
     for _k in range(n_sub):
