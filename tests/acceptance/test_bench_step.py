@@ -1,0 +1,49 @@
+"""The step-response acceptance through the sender path: frames -> wire -> PLC (Appendix C) -> axis."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from hil.acceptance.step import T_IN_S, run_step
+from hil.report import write_report
+
+pytestmark = pytest.mark.hil
+
+
+def _m(result, name):
+    return next(m for m in result.measurements if m.name == name)
+
+
+@pytest.mark.parametrize("axis", [1, 2, 3])
+def test_step_10_to_70_through_frames_passes(axis, report_dir):
+    run, result = run_step(axis, 10, 70)
+    write_report(result, run.recording, report_dir(f"step-a{axis}-10-70"), kind="step")
+    assert result.outcome == "PASS", [(m.name, m.value) for m in result.measurements if m.outcome == "FAIL"]
+    a = f"a{axis}"
+    assert T_IN_S[0] <= _m(result, f"{a}.time_in_band_s").value <= T_IN_S[1]   # seed 1.4 s +- 0.3 s
+    assert -1.0 <= _m(result, f"{a}.final_error_mm").value < 0.0               # stops short, seed -0.8 mm
+    # the frames really carried the step: the PLC wrote 100 x the stroke byte
+    words = run.recording[f"{a}.setpoint_word"]
+    assert words[0] == 1000 and words[-1] == 7000
+
+
+def test_reverse_step_settles_and_reports(report_dir):
+    run, result = run_step(1, 70, 10)
+    write_report(result, run.recording, report_dir("step-a1-70-10"), kind="step")
+    assert abs(_m(result, "a1.final_error_mm").value) <= 1.0
+    assert _m(result, "a1.tracking_max_mm").outcome == "INFO"   # the seed has no reverse-step figure
+
+
+def test_step_test_command(repo, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "hil.cli", "step-test", "--axis", "1", "--report", str(tmp_path)],
+                       cwd=repo, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "VERDICT: PASS" in r.stdout
+    rep = json.loads((tmp_path / "report.json").read_text())
+    assert rep["outcome"] == "PASS" and (tmp_path / "a1_step.png").exists() and (tmp_path / "index.html").exists()
+    bad = subprocess.run([sys.executable, "-m", "hil.cli", "step-test", "--from", "70", "--to", "70"], cwd=repo,
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
