@@ -26,8 +26,11 @@ def test_step_10_to_70_through_frames_passes(axis, report_dir):
     assert T_IN_S[0] <= _m(result, f"{a}.time_in_band_s").value <= T_IN_S[1]   # seed 1.4 s +- 0.3 s
     assert -1.0 <= _m(result, f"{a}.final_error_mm").value < 0.0               # stops short, seed -0.8 mm
     # the frames really carried the step: the PLC wrote 100 x the stroke byte
-    words = run.recording[f"{a}.setpoint_word"]
-    assert words[0] == 1000 and words[-1] == 7000
+    rec = run.recording
+    words = rec[f"{a}.setpoint_word"]
+    t_step = run.lap_start_s + 1.5     # run_step's default settle at the start stroke
+    assert words[0] == 1100, "Appendix C's start-up setpoint, 11.00 mm"
+    assert words[rec.t < t_step][-1] == 1000 and words[-1] == 7000
 
 
 def test_reverse_step_settles_and_reports(report_dir):
