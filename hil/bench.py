@@ -112,21 +112,30 @@ def start_up(rig: VirtualRig, limit_s: float = 15.0) -> float:
 
 
 class _Tape:
-    """Per-scan snapshots in preallocated arrays (cheap per tick), turned into channels at the end."""
+    """Per-scan snapshots, cheap per tick: the state arrays into preallocated blocks, the PLC
+    words, status, commands and counters as one tuple; turned into channels at the end."""
 
     def __init__(self, n: int):
         self.n = 0
-        self.t = np.zeros(n)
         self.S = np.zeros((n, 3, L.N_S))
         self.C = np.zeros((n, 3, L.N_C))
-        self.words = np.zeros((n, 9), dtype=np.int64)   # R106..R108, setpoint words, status words
-        self.cmd = np.zeros((n, 6))                     # commanded strokes, pose (roll, pitch, heave)
-        self.counters = np.zeros((n, 4), dtype=np.int64)   # received, lost, refused, lap-sample index
+        self.rows: list[tuple] = []   # ROW_FIELDS
 
-    def grow(self):
-        for name in ("t", "S", "C", "words", "cmd", "counters"):
-            a = getattr(self, name)
-            setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
+    ROW_FIELDS = ("t", "r106", "r107", "r108", "sp1", "sp2", "sp3", "st1", "st2", "st3",
+                  "cmd1", "cmd2", "cmd3", "roll", "pitch", "heave", "received", "refused", "lap_idx")
+
+    def add(self, S, C, row: tuple) -> None:
+        if self.n == len(self.S):
+            self.S = np.concatenate([self.S, np.zeros_like(self.S)])
+            self.C = np.concatenate([self.C, np.zeros_like(self.C)])
+        self.S[self.n] = S
+        self.C[self.n] = C
+        self.rows.append(row)
+        self.n += 1
+
+    def columns(self) -> dict[str, np.ndarray]:
+        a = np.array(self.rows, dtype=float).reshape(-1, len(self.ROW_FIELDS))
+        return {name: a[:, i] for i, name in enumerate(self.ROW_FIELDS)}
 
 
 def preroll_frames(start_strokes, first_strokes, layout: FrameLayout, hold_s: float = 1.0) -> list:
@@ -182,9 +191,11 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
     receiver = rig.station.receiver
     mem = rig.station.memory
     R, O = mem.areas["R"], mem.areas["O"]
-    setpoint_words = [rig.station.slot_word(k) + 2 for k in (1, 2, 3)]
+    sp = [rig.station.slot_word(k) + 2 for k in (1, 2, 3)]   # the setpoint word of each slot
     k_frame, refused, stalled, generated, lap_idx = 0, np.zeros(3, dtype=np.int64), 0, 0, -1
-    cmd = np.array([70.0, 70.0, 70.0, 0.0, 0.0, 0.0])
+    cmd = (70, 70, 70)
+    pose = (0.0, 0.0, 0.0)     # roll, pitch, heave of the last frame sent
+    n_refused = 0
     field_names = [f"stroke{k}_mm" for k in (1, 2, 3)]
     events = faults.rig_events()
     stall = (faults.stall_at_s, faults.stall_at_s + faults.stall_ms / 1e3) if faults.stall_at_s is not None else None
@@ -201,8 +212,8 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
             if stall is not None and stall[0] <= st - lap_rel < stall[1]:
                 stalled += 1
                 continue
-            cmd[:3] = fr.strokes
-            cmd[3:] = (fr.pose[1], fr.pose[2], fr.pose[0]) if len(fr.pose) == 3 else 0.0
+            cmd = fr.strokes
+            pose = (fr.pose[1], fr.pose[2], fr.pose[0]) if len(fr.pose) == 3 else (0.0, 0.0, 0.0)
             wire.send(rt, fr.frame_bytes)
         for data in wire.deliver(rt):
             receiver.push(data)
@@ -213,22 +224,14 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
             for i, name in enumerate(field_names):
                 if name in vals and not 10 <= vals[name] & 0xFF <= 130:
                     refused[i] += 1
+                    n_refused += 1
         apply_rig_faults(rig, faults, events, rt - lap_rel)
         rig.step_scan()
         # record
-        if tape.n == len(tape.t):
-            tape.grow()
-        j = tape.n
-        tape.t[j] = rig.t_s
-        tape.S[j] = rig.S
-        tape.C[j] = rig.C
-        w = tape.words[j]
-        w[0], w[1], w[2] = R[106], R[107], R[108]
-        w[3], w[4], w[5] = O[setpoint_words[0]], O[setpoint_words[1]], O[setpoint_words[2]]
-        w[6], w[7], w[8] = rig.axes[0].status_word, rig.axes[1].status_word, rig.axes[2].status_word
-        tape.cmd[j] = cmd
-        tape.counters[j] = (receiver.stats.received, wire.stats.lost, refused.sum(), lap_idx)
-        tape.n += 1
+        ax = rig.axes
+        tape.add(rig.S, rig.C, (rig.t_s, R[106], R[107], R[108], O[sp[0]], O[sp[1]], O[sp[2]], ax[0].status_word,
+                                ax[1].status_word, ax[2].status_word, *cmd, *pose, receiver.stats.received,
+                                n_refused, lap_idx))
         if progress and rt - last_report >= 1.0:
             last_report = rt
             progress(min(1.0, rt / max(lap_len + settle_s, 1e-9)))
@@ -259,31 +262,30 @@ def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
              (("target_mm", "mm"), ("piston_mm", "mm"), ("mode", "1"), ("switches", "1"), ("spool", "1"))}
     extra.update({name: units for name, (units, _) in lap_signals.items()})
     rec = Recorder(bench_channels(3, extra=extra), capacity=max(n, 1), metadata={"time_base": "PLC scan"})
-    S, C, W = tape.S[:n], tape.C[:n], tape.words[:n]
+    S, C, T = tape.S[:n], tape.C[:n], tape.columns()
     patm = rig.P[:, L.P_PATM]
-    cols = {"t_s": tape.t[:n]}
+    cols = {"t_s": T["t"]}
     for i in range(3):
         k = i + 1
-        cols[f"a{k}.stroke_cmd_mm"] = tape.cmd[:n, i]
-        cols[f"a{k}.frame_byte"] = W[:, i].astype(float)
-        cols[f"a{k}.setpoint_word"] = W[:, 3 + i].astype(float)
+        status = T[f"st{k}"].astype(np.int64)
+        cols[f"a{k}.stroke_cmd_mm"] = T[f"cmd{k}"]
+        cols[f"a{k}.frame_byte"] = T[f"r{106 + i}"]
+        cols[f"a{k}.setpoint_word"] = T[f"sp{k}"]
         cols[f"a{k}.nominal_mm"] = C[:, i, L.C_XN] * 1e3
         cols[f"a{k}.actual_mm"] = C[:, i, L.C_XM] * 1e3
         cols[f"a{k}.target_mm"] = C[:, i, L.C_TARGET] * 1e3
         cols[f"a{k}.piston_mm"] = S[:, i, L.S_X] * 1e3
         cols[f"a{k}.p1_bar"] = (S[:, i, L.S_P1] - patm[i]) / PA_PER_BAR
         cols[f"a{k}.p2_bar"] = (S[:, i, L.S_P2] - patm[i]) / PA_PER_BAR
-        cols[f"a{k}.scon"] = (W[:, 6 + i] & 0xFF).astype(float)
-        cols[f"a{k}.spos"] = (W[:, 6 + i] >> 8 & 0xFF).astype(float)
+        cols[f"a{k}.scon"] = (status & 0xFF).astype(float)
+        cols[f"a{k}.spos"] = (status >> 8 & 0xFF).astype(float)
         cols[f"a{k}.mode"] = C[:, i, L.C_MODE]
         cols[f"a{k}.switches"] = C[:, i, L.C_SWITCHES]
         cols[f"a{k}.spool"] = S[:, i, L.S_SPOOL]
-    cols["pose.roll_rad"] = tape.cmd[:n, 3]
-    cols["pose.pitch_rad"] = tape.cmd[:n, 4]
-    cols["pose.heave_m"] = tape.cmd[:n, 5]
-    cols["plc.frames_received"] = tape.counters[:n, 0].astype(float)
-    cols["plc.frames_refused"] = tape.counters[:n, 2].astype(float)
-    idx = tape.counters[:n, 3]
+    cols["pose.roll_rad"], cols["pose.pitch_rad"], cols["pose.heave_m"] = T["roll"], T["pitch"], T["heave"]
+    cols["plc.frames_received"] = T["received"]
+    cols["plc.frames_refused"] = T["refused"]
+    idx = T["lap_idx"].astype(np.int64)
     for name, (_, values) in lap_signals.items():
         v = np.asarray(values, float)
         cols[name] = np.where(idx >= 0, v[np.clip(idx, 0, len(v) - 1)], np.nan) if len(v) else np.full(n, np.nan)

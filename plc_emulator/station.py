@@ -1,6 +1,7 @@
 """The CPX terminal: a CPU, its operand image, CFM 2 on a datagram source, and backplane slots."""
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 
 from .cpu import Cpu, CpuOptions
@@ -16,6 +17,7 @@ __all__ = ["Station", "Module", "SLOT_BYTES"]
 #: first I/O word of slot 1 (CMAX axis 1 is O128..O131 / I128..I131); each slot takes 4 words
 FIRST_SLOT_WORD = 128
 WORDS_PER_SLOT = SLOT_BYTES // 2
+_SLOT = struct.Struct(f"<{WORDS_PER_SLOT}H")
 
 
 class Station:
@@ -60,12 +62,12 @@ class Station:
     def scan(self, now_s: float) -> None:
         """One scan at simulated time ``now_s`` [s]: programs, then the backplane exchange."""
         self.cpu.scan(now_s)
-        mem = self.memory
+        out_words, in_words = self.memory.areas["O"], self.memory.areas["I"]
         for slot, module in self.slots.items():
             if module is None:
                 continue
-            w = self.slot_word(slot)
-            inputs = module.bus_cycle(mem.read_bytes("O", w, WORDS_PER_SLOT))
+            w = FIRST_SLOT_WORD + WORDS_PER_SLOT * (slot - 1)
+            inputs = module.bus_cycle(_SLOT.pack(*out_words[w:w + WORDS_PER_SLOT]))
             if len(inputs) != SLOT_BYTES:
                 raise ValueError(f"module in slot {slot} returned {len(inputs)} bytes, expected {SLOT_BYTES}")
-            mem.write_bytes("I", w, inputs)
+            in_words[w:w + WORDS_PER_SLOT] = _SLOT.unpack(inputs)

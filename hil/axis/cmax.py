@@ -6,6 +6,8 @@ cycle, drives that state and answers the 8 input bytes (REFERENCE section 3).
 """
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 
 from . import fhpp as F
@@ -22,6 +24,7 @@ FAULTS = {
 
 
 _S_CONST = F.bits(F.S_24VL)
+_INPUTS = struct.Struct("<BBBbi")
 _OPM_MASK = F.bits(F.OPM1) | F.bits(F.OPM2)
 
 
@@ -108,12 +111,12 @@ class Cmax:
             self.c[L.C_TTO] = 0.0
 
     def _supervise(self) -> None:
-        p, c = self.p, self.c
-        if p[L.P_PS] - p[L.P_PATM] < self.cfg["supply_min"] - 1e-6:
+        p, c = self.p.item, self.c
+        if p(L.P_PS) - p(L.P_PATM) < self.cfg["supply_min"] - 1e-6:
             self._raise("supply_pressure")
-        if c[L.C_ENC_FAULT] != 0.0:
+        if c.item(L.C_ENC_FAULT) != 0.0:
             self._raise("encoder")
-        if c[L.C_TIMEOUT] != 0.0:
+        if c.item(L.C_TIMEOUT) != 0.0:
             c[L.C_TIMEOUT] = 0.0
             self._raise("position_timeout")
 
@@ -135,7 +138,8 @@ class Cmax:
     def bus_cycle(self, outputs: bytes) -> bytes:
         """Take the 8 output bytes, update the FHPP state, return the 8 input bytes."""
         if (self._steady and self.fast_path and outputs == self._prev_raw and self.fault is None
-                and not self.homing and self._reset_since is None and self.c[L.C_MODE] != L.MODE_OFF):
+                and not self.homing and self._reset_since is None
+                and (self.c[L.C_MODE] != L.MODE_OFF or not self.enabled)):
             self._supervise()
             if self.fault is None:
                 self._last_inputs = self._inputs(self._prev)
@@ -246,20 +250,21 @@ class Cmax:
             word |= 1 << F.S_FAULT
         if self.ack:
             word |= 1 << F.S_ACK
-        xm, vh = c[L.C_XM], c[L.C_VH]
-        mc = c[L.C_REACHED] != 0.0 and not self.homing
+        item = c.item   # Python floats: numpy scalar arithmetic and round() are slow on this path
+        xm, vh = item(L.C_XM), item(L.C_VH)
+        mc = item(L.C_REACHED) != 0.0 and not self.homing
         if mc:
             word |= 1 << F.S_MC
-            if abs(c[L.C_TARGET] - xm) > tol:
+            if abs(item(L.C_TARGET) - xm) > tol:
                 word |= 1 << F.S_STILL
         if abs(vh) > self._vstill:
             word |= 1 << F.S_MOV
-        if abs(c[L.C_XN] - xm) > 5.0 * tol:
+        if abs(item(L.C_XN) - xm) > 5.0 * tol:
             word |= 1 << F.S_DEV
         if self.ref:
             word |= 1 << F.S_REF
-        return F.pack_inputs(word & 0xFF, word >> 8, out.cdir, round(self._speed_scale * vh),
-                             round(xm / F.POSITION_UNIT_M))
+        speed = max(-128, min(127, round(self._speed_scale * vh)))   # F.pack_inputs, inlined (hot path)
+        return _INPUTS.pack(word & 0xFF, word >> 8, out.cdir & 0xFF, speed, round(xm / F.POSITION_UNIT_M))
 
     @property
     def status_word(self) -> int:

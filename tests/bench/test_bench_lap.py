@@ -35,11 +35,14 @@ def test_bench_lockstep_dr2_lap(dr2_npz, platform):
     pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(8)
     print(f"\nlock-step DR2 lap {platform}: {sim:.1f} s simulated in {wall:.2f} s wall (profiler on) = "
           f"{sim / wall:.1f}x real time (target >= 20x, goal 100x)\n{out.getvalue()[-2500:]}")
-    rig2 = VirtualRig.from_files(PROGRAMS[platform], DEFAULT_RIG, platform=platform)
-    t0 = time.perf_counter()
-    run_lockstep(rig2, frames, layout=source.layout)
-    wall = time.perf_counter() - t0
-    print(f"lock-step DR2 lap {platform}, profiler off: {sim / wall:.1f}x real time ({wall:.2f} s wall)")
+    walls = []
+    for _ in range(3):   # the machine is shared: best and median of three
+        rig2 = VirtualRig.from_files(PROGRAMS[platform], DEFAULT_RIG, platform=platform)
+        t0 = time.perf_counter()
+        run_lockstep(rig2, frames, layout=source.layout)
+        walls.append(time.perf_counter() - t0)
+    print(f"lock-step DR2 lap {platform}, profiler off: best {sim / min(walls):.1f}x, median "
+          f"{sim / float(np.median(walls)):.1f}x real time (walls {', '.join(f'{w:.2f}' for w in walls)} s)")
     assert len(run.recording) > 90_000
 
 
