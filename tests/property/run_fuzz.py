@@ -1,7 +1,8 @@
 """`make fuzz`: run the property tests under the `fuzz` profile in rounds until FUZZ_SECONDS pass.
 
-Each round uses a new hypothesis seed; the examples tried are summed from hypothesis's
-statistics and reported at the end. Exits 1 as soon as a round finds a failure.
+Each round (FUZZ_EXAMPLES per property test, default 500: about 30 s here) uses a new hypothesis
+seed; the examples tried are summed from hypothesis's statistics and reported at the end; a
+round that has begun is finished, so the run can overrun FUZZ_SECONDS by up to one round. Exits 1 as soon as a round finds a failure.
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import time
 def main() -> int:
     """Fuzz for FUZZ_SECONDS (default 300) and print the number of examples tried."""
     budget = float(os.environ.get("FUZZ_SECONDS", "300"))
-    env = dict(os.environ, HYPOTHESIS_PROFILE="fuzz", FUZZ_EXAMPLES=os.environ.get("FUZZ_EXAMPLES", "2000"))
+    env = dict(os.environ, HYPOTHESIS_PROFILE="fuzz", FUZZ_EXAMPLES=os.environ.get("FUZZ_EXAMPLES", "500"))
     start = time.monotonic()
     tried, rounds, seed = 0, 0, int(os.environ.get("FUZZ_SEED", time.time_ns() % 1_000_000))
     while time.monotonic() - start < budget:
