@@ -24,6 +24,7 @@ F_LIMIT_MPS2 = 50.0
 ANGLE_LIMIT_RAD = np.pi
 RATE_LIMIT_RADPS = 20.0
 GAP_S = 0.25
+MAX_DURATION_S = 6 * 3600.0   # a lap longer than this is a corrupt time stamp, not a drive
 FADE_S = 0.5
 PHYSICAL_COLUMNS = ("t_s", "fx_mps2", "fy_mps2", "fz_mps2", "roll_rad", "pitch_rad", "yaw_rad")
 RATE_COLUMNS = ("p_radps", "q_radps", "r_radps")
@@ -120,6 +121,9 @@ def sanitize_resample(t_s, f, angles, rates=None, source: str = "", counts: dict
     tt, data, brk = tt[keep], data[keep], brk[keep]
     if len(tt) == 0:
         raise TelemetryError(source, "no usable samples")
+    if tt[-1] - tt[0] > MAX_DURATION_S:
+        raise TelemetryError(source, f"time stamps span {tt[-1] - tt[0]:.3g} s, more than the "
+                             f"{MAX_DURATION_S / 3600:g} h a lap may last (a corrupt time stamp?)")
     # grid on whole multiples of 10 ms of the source clock, from the first sample on
     g0 = np.ceil(tt[0] / DT_S - 1e-6) * DT_S
     grid = g0 + DT_S * np.arange(max(int(np.floor((tt[-1] - g0) / DT_S + 1e-6)) + 1, 1))
@@ -163,7 +167,7 @@ def sanitize_resample(t_s, f, angles, rates=None, source: str = "", counts: dict
 def _read_csv(path: Path, required: tuple[str, ...], integer: bool = False):
     """Read a numeric CSV: (header, array (N, len(header))); errors name file, line and column."""
     try:
-        fh = path.open(newline="")
+        fh = path.open(newline="", encoding="utf-8")
     except OSError as exc:
         raise TelemetryError(path, f"cannot open: {exc.strerror}") from None
     with fh:
@@ -193,6 +197,8 @@ def _read_csv(path: Path, required: tuple[str, ...], integer: bool = False):
                     except ValueError:
                         kind = "an integer" if integer and name != "t_s" else "a number"
                         raise TelemetryError(path, f"not {kind}: {cell!r}", lineno, name) from None
+                    if integer and name != "t_s" and not xsim.INT32_MIN <= v <= xsim.INT32_MAX:
+                        raise TelemetryError(path, f"{v} is outside the 32-bit range X-Sim sends", lineno, name)
                     vals.append(v)
                 out.append(vals)
         except (csv.Error, UnicodeDecodeError) as exc:
@@ -202,11 +208,21 @@ def _read_csv(path: Path, required: tuple[str, ...], integer: bool = False):
     return required, np.array(out, dtype=float)
 
 
+def _header(path: Path) -> list[str]:
+    """The column names of a CSV's first line; errors name the file and line 1."""
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            return [h.strip() for h in fh.readline().split(",")]
+    except OSError as exc:
+        raise TelemetryError(path, f"cannot open: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise TelemetryError(path, f"not a UTF-8 text CSV ({exc.reason})", 1) from None
+
+
 def read_physical_csv(path) -> Stream:
     """Read a physical-units CSV (columns in docs/cueing.md; SAE body axes) into a Stream."""
     path = Path(path)
-    with path.open(newline="") as fh:
-        header = [h.strip() for h in fh.readline().split(",")]
+    header = _header(path)
     has_rates = all(c in header for c in RATE_COLUMNS)
     _, a = _read_csv(path, PHYSICAL_COLUMNS + (RATE_COLUMNS if has_rates else ()))
     f, ang, rates = sae_to_seed(a[:, 1:4], a[:, 4:7], a[:, 7:10] if has_rates else None)
@@ -270,8 +286,7 @@ def load_lap(lap: str | Path) -> Stream:
     if suffix in (".f32le", ".bin", ".raw"):
         return codemasters.read_capture(path)
     if suffix == ".csv":
-        with path.open(newline="") as fh:
-            header = [h.strip() for h in fh.readline().split(",")]
+        header = _header(path)
         if all(c in header for c in XSIM_COLUMNS[1:]):
             return read_xsim_csv(path)
         return read_physical_csv(path)
