@@ -20,9 +20,46 @@ def _fail(msg: str) -> int:
     return EXIT_BAD_INPUT
 
 
-def add_fault_options(p: argparse.ArgumentParser, wire: bool = True) -> None:
-    """Fault-injection options shared by `hil lap` and `hil rig`."""
-    g = p.add_argument_group("fault injection")
+def port(text: str) -> int:
+    """argparse type: a UDP port 0..65535 (0 lets the OS pick a free one)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
+    if not 0 <= v <= 65535:
+        raise argparse.ArgumentTypeError(f"port {v} outside 0..65535")
+    return v
+
+
+def positive(text: str) -> float:
+    """argparse type: a duration > 0 s."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"{v:g} must be > 0")
+    return v
+
+
+def input_errors() -> tuple:
+    """The exceptions that mean bad input (a program, a config, telemetry): exit 2, one line."""
+    from plc_emulator.receive_config import ConfigError
+    from plc_emulator.stl import StlError
+
+    from .cueing.errors import CueingError
+    from .rig_config import RigConfigError
+    return (StlError, ConfigError, CueingError, RigConfigError, ValueError, OSError)
+
+
+def _startup_failed(exc) -> int:
+    print(f"hil: FAIL: {exc}", file=sys.stderr)
+    return EXIT_FAIL
+
+
+def add_fault_options(p: argparse.ArgumentParser, wire: bool = True, sender: bool = True) -> None:
+    """Fault-injection options shared by `hil lap` and `hil rig` (a stall needs a sender: lap only)."""
+    g = p.add_argument_group("fault injection (times in s from the first lap frame; for hil rig from start)")
     if wire:
         g.add_argument("--loss", type=float, default=0.0, metavar="P", help="datagram loss probability 0..1")
         g.add_argument("--duplicate", type=float, default=0.0, metavar="P", help="duplication probability 0..1")
@@ -31,8 +68,9 @@ def add_fault_options(p: argparse.ArgumentParser, wire: bool = True) -> None:
         g.add_argument("--delay-ms", type=float, default=0.0, help="fixed extra latency [ms]")
         g.add_argument("--jitter-ms", type=float, default=0.0, help="uniform random extra latency 0..N [ms]")
         g.add_argument("--seed", type=int, default=0, help="seed of the fault generator (runs are repeatable)")
-    g.add_argument("--stall-at", type=float, default=None, metavar="S", help="sender stall starts at S s of the lap")
-    g.add_argument("--stall-ms", type=float, default=0.0, help="length of the sender stall [ms]")
+    if sender:
+        g.add_argument("--stall-at", type=float, default=None, metavar="S", help="sender stall starts at S s")
+        g.add_argument("--stall-ms", type=float, default=0.0, help="length of the sender stall [ms]")
     g.add_argument("--supply-drop-at", type=float, default=None, metavar="S", help="supply pressure drops at S s")
     g.add_argument("--supply-bar", type=float, default=2.0, help="supply pressure after the drop [bar gauge]")
     g.add_argument("--encoder-fault-at", type=float, default=None, metavar="S", help="encoder fails at S s")
@@ -45,11 +83,12 @@ def faults_from(args):
     from .wire import WireFaults
     wire = WireFaults(loss=args.loss, duplicate=args.duplicate, reorder=args.reorder, delay_s=args.delay_ms / 1e3,
                       jitter_s=args.jitter_ms / 1e3, seed=args.seed) if hasattr(args, "loss") else WireFaults()
-    if args.stall_ms < 0 or args.stall_ms > 60_000:
-        raise ValueError(f"--stall-ms {args.stall_ms} must be within 0..60000")
+    stall_at, stall_ms = getattr(args, "stall_at", None), getattr(args, "stall_ms", 0.0)
+    if stall_at is not None and not 20.0 <= stall_ms <= 60_000:
+        raise ValueError(f"--stall-ms {stall_ms:g} must be within 20..60000 ms (two frame periods or more)")
     if not 0.0 <= args.supply_bar <= 10.0:
         raise ValueError(f"--supply-bar {args.supply_bar} must be within 0..10 bar")
-    return RunFaults(wire, args.stall_at, args.stall_ms, args.supply_drop_at, args.supply_bar,
+    return RunFaults(wire, stall_at, stall_ms, args.supply_drop_at, args.supply_bar,
                      args.encoder_fault_at, args.encoder_axis)
 
 
@@ -66,13 +105,15 @@ def _print_result(result, files) -> int:
 def cmd_step_test(args) -> int:
     """Step-response acceptance of one axis through frames, the PLC program and the axis."""
     from .acceptance.step import run_step
+    from .bench import StartupError
     from .report import write_report
-    from .rig_config import RigConfigError
     if not (0 <= args.from_mm <= 255 and 0 <= args.to_mm <= 255) or args.from_mm == args.to_mm:
         return _fail(f"--from {args.from_mm} / --to {args.to_mm}: two different strokes 0..255 mm are needed")
     try:
         run, result = run_step(args.axis, args.from_mm, args.to_mm, args.rig)
-    except (RigConfigError, ValueError, OSError) as exc:
+    except StartupError as exc:
+        return _startup_failed(exc)
+    except input_errors() as exc:
         return _fail(str(exc))
     files = write_report(result, run.recording, Path(args.report), kind="step", save_recording=True)
     return _print_result(result, files)
@@ -146,14 +187,15 @@ def head(stream, seconds: float):
 
 def cmd_lap(args) -> int:
     """Live-lap acceptance on the virtual rig."""
-    from .cueing.errors import CueingError
+    from .bench import StartupError
     from .report import write_report
-    from .rig_config import RigConfigError
     try:
         faults = faults_from(args)
         run, result = run_lap(args.lap, args.cueing, args.platform, args.rig, args.program, faults,
                               args.coupling, args.duration)
-    except (CueingError, RigConfigError, ValueError, OSError) as exc:
+    except StartupError as exc:
+        return _startup_failed(exc)
+    except input_errors() as exc:
         return _fail(str(exc))
     files = write_report(result, run.recording, Path(args.report), kind="lap", save_recording=True)
     return _print_result(result, files)
@@ -184,7 +226,7 @@ def register(sub) -> None:
                    "three_axis.awl for 3dof)")
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
     p.add_argument("--coupling", type=float, default=None, help="rear-pair coupling [N/m] (default: rig YAML)")
-    p.add_argument("--duration", type=float, default=None, help="use only the first S seconds of the lap")
+    p.add_argument("--duration", type=positive, default=None, help="use only the first S seconds of the lap")
     p.add_argument("--report", default="build/hil/lap", help="report directory (default build/hil/lap)")
     add_fault_options(p)
     p.set_defaults(func=cmd_lap)

@@ -16,9 +16,10 @@ from pathlib import Path
 import numpy as np
 
 from .bench_commands import DEFAULT_CUEING, EXIT_FAIL, LAP_HELP, PROGRAMS, _fail, _print_result, \
-    add_fault_options, faults_from, head, run_lap
+    _startup_failed, add_fault_options, faults_from, head, input_errors, port, positive, run_lap
 
-SLOT_WORDS = (128, 132, 136)
+ZERO_POINT_MM = 70.0
+PARK_BAND_MM = 1.0 + 0.8
 
 
 # --- hil rig ---------------------------------------------------------------------------------
@@ -47,23 +48,24 @@ def build_realtime_rig(program, rig_yaml, platform: str, bind: str, udp_port: in
 def cmd_rig(args) -> int:
     """Run the virtual rig in real time until Ctrl-C."""
     from plc_emulator.realtime import RealtimeLoop
-    from plc_emulator.receive_config import ConfigError
-    from plc_emulator.stl import StlError
-
-    from .rig_config import RigConfigError
     program = args.program or PROGRAMS[args.platform]
     try:
         faults = faults_from(args)
         rig, udp, easyip = build_realtime_rig(program, args.rig, args.platform, args.bind, args.udp_port,
                                               args.easyip_port, args.coupling, faults.wire)
-    except (RigConfigError, StlError, ConfigError, ValueError, OSError) as exc:
+    except input_errors() as exc:
         return _fail(str(exc))
     from .bench import apply_rig_faults
     events = faults.rig_events()
 
-    def step(_t: float) -> None:
-        apply_rig_faults(rig, faults, events, rig.t_s)
-        rig.step_scan()
+    def step(t: float) -> None:
+        # catch up after an overrun (the loop skips missed slots): the rig's simulated time follows
+        # the wall clock instead of falling behind it; at most 50 scans (0.1 s) at once
+        for _ in range(50):
+            apply_rig_faults(rig, faults, events, rig.t_s)
+            rig.step_scan()
+            if rig.t_s >= t + rig.scan_s - 1e-9:
+                break
 
     loop = RealtimeLoop(step, rig.scan_s, [easyip])
     loop.stop_on_signals()
@@ -79,38 +81,52 @@ def cmd_rig(args) -> int:
         print(f"t={t:7.1f}s scans/s={rate:5.0f} rx={udp.stats.received} OW130={rig.station.memory.word('OW130')} "
               f"actual_mm=[{pos}] faults={[a.fault for a in rig.axes]} overruns={loop.stats.overruns}", flush=True)
 
-    loop.run(args.duration, status)
+    try:
+        loop.run(args.duration, status)
+    finally:
+        udp.close()
+        easyip.close()
     print(f"stopped after {loop.stats.scans} scans, {udp.stats.received} datagrams, "
           f"{loop.stats.overruns} overruns (max late {loop.stats.max_late_s * 1e3:.2f} ms)", flush=True)
-    udp.close()
-    easyip.close()
     return 0
 
 
 # --- hil bench -------------------------------------------------------------------------------
 class _Tap:
-    """Wraps a FrameSource (after optional pre-roll frames) and keeps the strokes sent with their times."""
+    """Wraps a FrameSource (after optional pre-roll frames) and keeps the strokes, in sending order.
 
-    def __init__(self, source, pre=(), clock=time.monotonic):
-        self.source, self.pre, self.clock = source, list(pre), clock
+    The send times come from the sender's own record (``SendStats.send_times_s``), taken when
+    each datagram left, so the two lists pair up one to one.
+    """
+
+    def __init__(self, source, pre=()):
+        self.source, self.pre = source, list(pre)
         self.result = source.result
-        self.sent: list[tuple[float, tuple]] = []
-        self.lap_start: float | None = None
+        self.strokes: list[tuple] = []
 
     def __iter__(self):
         for fr in self.pre:
-            self.sent.append((self.clock(), fr.strokes))
+            self.strokes.append(fr.strokes)
             yield fr
         for fr in self.source:
-            if self.lap_start is None:
-                self.lap_start = self.clock()
-            self.sent.append((self.clock(), fr.strokes))
+            self.strokes.append(fr.strokes)
             yield fr
 
     def park(self, t0_s: float = 0.0):
         for fr in self.source.park(t0_s):
-            self.sent.append((self.clock(), fr.strokes))
+            self.strokes.append(fr.strokes)
             yield fr
+
+
+def slot_words() -> tuple[int, ...]:
+    """First I/O word of each CMAX slot (axis 1..3), as the station lays them out."""
+    from plc_emulator.station import Station
+    return tuple(Station.slot_word(k) for k in (1, 2, 3))
+
+
+def int32_mm(lo: int, hi: int) -> float:
+    """A CMAX position (int32 from two little-endian words, 0.01 mm) in mm."""
+    return struct.unpack("<i", struct.pack("<HH", lo, hi))[0] / 100.0
 
 
 class _Poller(threading.Thread):
@@ -132,12 +148,12 @@ class _Poller(threading.Thread):
         k = 0
         while not self._halt.is_set():
             try:
-                out = self.client.read(TYPE_OUTPUT, 128, 12)
-                inp = self.client.read(TYPE_INPUT, 128, 12)
+                out = self.client.read(TYPE_OUTPUT, slot_words()[0], 12)
+                inp = self.client.read(TYPE_INPUT, slot_words()[0], 12)
                 self.rows.append((self.clock(), out, inp))
             except OSError:
                 self.timeouts += 1
-            except RuntimeError:
+            except (RuntimeError, ValueError):   # an EasyIP error code, or a stray short packet
                 self.errors += 1
             k += 1
             left = t0 + k * self.period_s - self.clock()
@@ -147,28 +163,31 @@ class _Poller(threading.Thread):
     def stop(self) -> None:
         self._halt.set()
         self.join(timeout=2.0)
-        self.client.close()
+        if not self.is_alive():   # a read still blocked in its 50 ms timeout keeps the socket
+            self.client.close()
 
 
-def _bench_recording(poller: _Poller, tap: _Tap, t0: float):
+def _bench_recording(poller: _Poller, tap: _Tap, send_times: list, t0: float):
     """Recorder channels from the EasyIP samples and the sent strokes, on the EasyIP time base."""
     from .recorder import Recorder, bench_channels
     rec = Recorder(bench_channels(3), capacity=max(len(poller.rows), 1), metadata={"time_base": "EasyIP poll"})
-    sent_t = np.array([s[0] for s in tap.sent]) if tap.sent else np.zeros(1)
-    sent_s = np.array([s[1] for s in tap.sent], float) if tap.sent else np.full((1, 3), 70.0)
+    n = min(len(send_times), len(tap.strokes))
+    sent_t = np.array(send_times[:n]) if n else np.zeros(1)
+    sent_s = np.array(tap.strokes[:n], float) if n else np.full((1, 3), ZERO_POINT_MM)
+    base = slot_words()[0]
     for t, out, inp in poller.rows:
         row = dict.fromkeys(rec.channels, float("nan"))
         row["t_s"] = t - t0
         j = max(int(np.searchsorted(sent_t, t, side="right")) - 1, 0)
-        for i, w in enumerate(SLOT_WORDS):
-            o, n = out[w - 128:w - 124], inp[w - 128:w - 124]
+        for i, w in enumerate(slot_words()):
+            o, m = out[w - base:w - base + 4], inp[w - base:w - base + 4]
             a = f"a{i + 1}"
             row[f"{a}.stroke_cmd_mm"] = sent_s[j, i]
             row[f"{a}.setpoint_word"] = o[2]
-            row[f"{a}.nominal_mm"] = struct.unpack("<i", struct.pack("<HH", o[2], o[3]))[0] / 100.0
-            row[f"{a}.actual_mm"] = struct.unpack("<i", struct.pack("<HH", n[2], n[3]))[0] / 100.0
-            row[f"{a}.scon"], row[f"{a}.spos"] = n[0] & 0xFF, n[0] >> 8
-        if rec and row["t_s"] <= rec.t[-1]:
+            row[f"{a}.nominal_mm"] = int32_mm(o[2], o[3])
+            row[f"{a}.actual_mm"] = int32_mm(m[2], m[3])
+            row[f"{a}.scon"], row[f"{a}.spos"] = m[0] & 0xFF, m[0] >> 8
+        if len(rec) and row["t_s"] <= rec.t[-1]:
             continue
         rec.append_dict(row)
     return rec
@@ -200,12 +219,13 @@ def _actual_strokes(host: str, port: int) -> tuple[int, int, int]:
     from plc_emulator.net.easyip_server import EasyIpClient
     client = EasyIpClient(host, port, timeout_s=1.0)
     try:
-        words = client.read(TYPE_INPUT, 128, 12)
+        words = client.read(TYPE_INPUT, slot_words()[0], 12)
     finally:
         client.close()
+    base = slot_words()[0]
     out = []
-    for w in SLOT_WORDS:
-        mm = struct.unpack("<i", struct.pack("<HH", words[w - 126], words[w - 125]))[0] / 100.0
+    for w in slot_words():
+        mm = int32_mm(words[w - base + 2], words[w - base + 3])
         out.append(int(round(min(130.0, max(10.0, mm)))))
     return tuple(out)
 
@@ -215,21 +235,22 @@ def cmd_bench(args) -> int:
     from .acceptance.measurement import FAIL, TestResult
     from .acceptance.signals import tracking_error
     from .bench import preroll_frames
-    from .cueing.errors import CueingError
     from .cueing.sender import TargetRefused, check_target, parse_target, send
     from .cueing.source import FrameSource
     from .cueing.telemetry import load_lap
     from .report import write_report
-    from .rig_config import RigConfigError
     out_dir = Path(args.report)
+    from .bench import StartupError
     try:
-        host, port = parse_target(args.plc)
+        host, udp_port = parse_target(args.plc)
         addr = check_target(host, args.allow_motion)
         mode = args.cueing or DEFAULT_CUEING[args.platform]
         run, virtual = run_lap(args.lap, mode, args.platform, args.rig, duration_s=args.duration)
     except TargetRefused as exc:
         return _fail(str(exc))
-    except (CueingError, RigConfigError, ValueError, OSError) as exc:
+    except StartupError as exc:
+        return _startup_failed(exc)
+    except input_errors() as exc:
         return _fail(str(exc))
     write_report(virtual, run.recording, out_dir / "virtual", kind="lap")
     print(f"virtual rig run first: {virtual.outcome} ({out_dir / 'virtual' / 'index.html'})")
@@ -245,19 +266,20 @@ def cmd_bench(args) -> int:
         start = _actual_strokes(addr, args.easyip_port)
     except (OSError, RuntimeError) as exc:
         return _fail(f"no EasyIP answer from {addr}:{args.easyip_port} ({exc}); is the PLC running?")
-    tap = _Tap(source, preroll_frames(start, (70, 70, 70), source.layout))
+    first = next(iter(source)).strokes   # the ramp-in's first frame: the lap starts from there
+    tap = _Tap(source, preroll_frames(start, first, source.layout))
     poller = _Poller(addr, args.easyip_port)
     t0 = time.monotonic()
     poller.start()
     try:
-        stats = send(tap, (addr, port))
+        stats = send(tap, (addr, udp_port))
     finally:
         time.sleep(1.0)   # let the axes settle at the zero point before the last reads
         poller.stop()
-    rec = _bench_recording(poller, tap, t0)
-    t_lap = (tap.lap_start or t0) - t0
-    res = TestResult(f"bench {args.lap} -> {addr}:{port} ({mode}, {args.platform})",
-                     metadata={"plc": f"{addr}:{port}", "easyip_port": args.easyip_port, "virtual": virtual.outcome,
+    rec = _bench_recording(poller, tap, stats.send_times_s, t0)
+    t_lap = (stats.send_times_s[len(tap.pre)] if len(stats.send_times_s) > len(tap.pre) else t0) - t0
+    res = TestResult(f"bench {args.lap} -> {addr}:{udp_port} ({mode}, {args.platform})",
+                     metadata={"plc": f"{addr}:{udp_port}", "easyip_port": args.easyip_port, "virtual": virtual.outcome,
                                "interrupted": stats.interrupted, "jitter_ms": stats.jitter(),
                                "findings": ["nominal here is the setpoint word the PLC wrote (OW130-style), "
                                             "the only nominal readable over EasyIP; actual is IW130-style"]})
@@ -287,8 +309,9 @@ def cmd_bench(args) -> int:
         res.measure(f"{a}.actual_max_mm", float(np.max(rec[f"{a}.actual_mm"])) if len(rec) else float("nan"), "mm",
                     None, 130.0, "seed 6.2, Fig 6-14: software end positions 10..130 mm")
         last = rec[f"{a}.actual_mm"][-1] if len(rec) else float("nan")
-        res.measure(f"{a}.parked_mm", last, "mm", 69.0 - 1.0, 71.0 + 1.0,
-                    "issue 5: starts and ends at the 70 mm zero point (Table 3-1 tolerance 1 mm)")
+        res.measure(f"{a}.parked_mm", last, "mm", ZERO_POINT_MM - PARK_BAND_MM, ZERO_POINT_MM + PARK_BAND_MM,
+                    "issue 5: ends at the 70 mm zero point, within the 1 mm tolerance (Table 3-1) plus the "
+                    "0.8 mm the CMAX stops short (seed Fig 3-9)")
     files = write_report(res, rec, out_dir, kind="bench", save_recording=True)
     code = _print_result(res, files)
     return EXIT_FAIL if stats.interrupted else code
@@ -306,11 +329,11 @@ def register_realtime(sub) -> None:
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
     p.add_argument("--coupling", type=float, default=None, help="rear-pair coupling [N/m] (default: rig YAML)")
     p.add_argument("--bind", default="127.0.0.1", help="address for both sockets (default 127.0.0.1)")
-    p.add_argument("--udp-port", type=int, default=1024, help="frame port (default 1024; 0 picks a free one)")
-    p.add_argument("--easyip-port", type=int, default=995, help="EasyIP port (default 995; 0 picks a free one)")
-    p.add_argument("--duration", type=float, default=float("inf"), help="stop after S seconds")
+    p.add_argument("--udp-port", type=port, default=1024, help="frame port (default 1024; 0 picks a free one)")
+    p.add_argument("--easyip-port", type=port, default=995, help="EasyIP port (default 995; 0 picks a free one)")
+    p.add_argument("--duration", type=positive, default=float("inf"), help="stop after S seconds")
     p.add_argument("--quiet", action="store_true", help="no status line")
-    add_fault_options(p)
+    add_fault_options(p, sender=False)
     p.set_defaults(func=cmd_rig)
 
     p = sub.add_parser("bench", help="stream a lap to a real PLC at 100 Hz and read it back over EasyIP",
@@ -320,12 +343,12 @@ def register_realtime(sub) -> None:
                        "--allow-motion. Ctrl-C parks the rig at the 70 mm zero point.")
     p.add_argument("lap", help=LAP_HELP)
     p.add_argument("--plc", required=True, metavar="HOST[:PORT]", help="the PLC's frame address (port 1024)")
-    p.add_argument("--easyip-port", type=int, default=995, help="the PLC's EasyIP port (default 995)")
+    p.add_argument("--easyip-port", type=port, default=995, help="the PLC's EasyIP port (default 995)")
     p.add_argument("--allow-motion", action="store_true", help="allow a non-loopback target: this moves a rig")
     p.add_argument("--force-unsafe", action="store_true", help="stream even if the virtual run FAILs")
     p.add_argument("--cueing", default=None, help="appendix-d, 3dof or 2dof (default by --platform)")
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML for the virtual run")
-    p.add_argument("--duration", type=float, default=None, help="use only the first S seconds of the lap")
+    p.add_argument("--duration", type=positive, default=None, help="use only the first S seconds of the lap")
     p.add_argument("--report", default="build/hil/bench", help="report directory")
     p.set_defaults(func=cmd_bench)

@@ -13,6 +13,16 @@ from .station import Station
 from .stl import StlError, parse_file
 
 
+def _port(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
+    if not 0 <= v <= 65535:
+        raise argparse.ArgumentTypeError(f"port {v} outside 0..65535")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Arguments of the bare emulator."""
     p = argparse.ArgumentParser(
@@ -23,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
         "client can play the CMAX. Stop with Ctrl-C.")
     p.add_argument("program", help="the .awl program file")
     p.add_argument("--bind", default="127.0.0.1", help="address to bind both sockets (default 127.0.0.1)")
-    p.add_argument("--udp-port", type=int, default=None,
+    p.add_argument("--udp-port", type=_port, default=None,
                    help="UDP port for frames (default: udp_port of the frame YAML, 1024)")
     p.add_argument("--easyip-port", type=int, default=995, help="EasyIP UDP port (default 995)")
     p.add_argument("--scan-ms", type=float, default=2.0, help="scan period in ms (default 2)")
@@ -44,15 +54,28 @@ def main(argv: list[str] | None = None) -> int:
     try:
         config = load_receive_config(args.frame_yaml)
         programs = parse_file(args.program)
-        port = args.udp_port if args.udp_port is not None else config.udp_port
-        receiver = UdpReceiver(args.bind, port)
-        station = Station(programs, receiver, config)
-        easyip = EasyIpServer(station.memory, args.bind, args.easyip_port)
     except (StlError, ConfigError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
         print(f"error: {args.program}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    port = args.udp_port if args.udp_port is not None else config.udp_port
+    receiver = easyip = None
+    try:
+        receiver = UdpReceiver(args.bind, port)
+        station = Station(programs, receiver, config)
+        easyip = EasyIpServer(station.memory, args.bind, args.easyip_port)
+    except StlError as exc:   # a program that parses but cannot be compiled
+        print(f"error: {exc}", file=sys.stderr)
+        if receiver is not None:
+            receiver.close()
+        return 2
+    except (OSError, OverflowError) as exc:
+        print(f"error: cannot open the sockets on --bind {args.bind} (--udp-port {port}, --easyip-port "
+              f"{args.easyip_port}): {getattr(exc, 'strerror', None) or exc}", file=sys.stderr)
+        if receiver is not None:
+            receiver.close()
         return 2
     for k in range(1, min(args.loopback, len(station.slots)) + 1):
         station.plug(k, LoopbackModule(keep_history=False))
@@ -70,11 +93,13 @@ def main(argv: list[str] | None = None) -> int:
               f"rejected(truncated={us.truncated} empty={us.empty}) OW130={station.memory.word('OW130')} "
               f"overruns={loop.stats.overruns}", flush=True)
 
-    loop.run(args.duration, status)
+    try:
+        loop.run(args.duration, status)
+    finally:
+        receiver.close()
+        easyip.close()
     print(f"stopped after {loop.stats.scans} scans, {receiver.stats.received} datagrams, "
           f"{loop.stats.overruns} overruns", flush=True)
-    receiver.close()
-    easyip.close()
     return 0
 
 

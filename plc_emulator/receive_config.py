@@ -27,8 +27,11 @@ class ReceiveConfig:
 
 def _int(doc: dict, key: str, lo: int, hi: int, file: str, default: int | None = None) -> int:
     if key not in doc:
-        if default is not None:
+        if default is not None and lo <= default <= hi:
             return default
+        if default is not None:
+            raise ConfigError(f"{file}: key '{key}' is missing and its default {default} does not fit "
+                              f"(allowed {lo}..{hi} here): give it")
         raise ConfigError(f"{file}: missing key '{key}' (integer {lo}..{hi})")
     v = doc[key]
     if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:

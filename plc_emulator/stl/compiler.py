@@ -31,17 +31,27 @@ def _bit(op) -> str:
     return f"({op.area}[{op.index}] >> {op.bit} & 1)"
 
 
+@dataclass(frozen=True)
+class _Name:
+    """A local variable of the generated code standing where an operand would."""
+
+    name: str
+
+
 class _Gen:
     def __init__(self, programs: list[ast.Program], functions: dict, options: CompileOptions):
         self.programs = {p.number: p for p in programs}
         self.functions = functions
         self.options = options
         self.lines: list[str] = []
+        self.tmp = 0
 
     # expressions --------------------------------------------------------------------------
     def word(self, node) -> str:
         if isinstance(node, ast.Ref):
             op = node.operand
+            if isinstance(op, _Name):
+                return op.name
             if op.area == "V":
                 return str(op.index)
             if op.is_bit:
@@ -56,13 +66,39 @@ class _Gen:
             "*": f"(({a} * {b}) & 65535)", "/": f"_div({a}, {b})",
         }[node.op]
 
+    def load(self, node, target: str, ind: str) -> None:
+        """Statements leaving the value of ``node`` in ``target``, left to right as the accumulator
+        works: a long chain becomes a run of statements, not one deeply nested expression."""
+        chain = []
+        while isinstance(node, (ast.BinOp, ast.Swap)):
+            chain.append(node)
+            node = node.left if isinstance(node, ast.BinOp) else node.value
+        self.lines.append(f"{ind}{target} = {self.word(node)}")
+        for op in reversed(chain):
+            if isinstance(op, ast.Swap):
+                self.lines.append(f"{ind}{target} = _swap({target})")
+                continue
+            right = op.right
+            if isinstance(right, ast.Ref):
+                r = self.word(right)
+            else:   # a parenthesised sub-expression: into its own temporary first
+                self.tmp += 1
+                r = f"t{self.tmp}"
+                self.load(right, r, ind)
+            step = self.word(ast.BinOp(op.op, ast.Ref(_Name(target)), ast.Ref(_Name(r))))
+            self.lines.append(f"{ind}{target} = {step}")
+
     def cond(self, node) -> str:
         if isinstance(node, ast.Nop):
             return "True"
         if isinstance(node, ast.Bit):
             return _bit(node.operand)
         if isinstance(node, ast.Not):
-            return f"(not {self.cond(node.term)})"
+            k = 0
+            while isinstance(node, ast.Not):   # N N ... N x: only the parity matters
+                node, k = node.term, k + 1
+            inner = self.cond(node)
+            return f"(not {inner})" if k % 2 else inner
         if isinstance(node, ast.All):
             return "(" + " and ".join(self.cond(t) for t in node.terms) + ")"
         if isinstance(node, ast.Any):
@@ -98,8 +134,7 @@ class _Gen:
                     raise StlError(f"P{act.index} is not defined in this program file", p.file, p.line, p.col)
                 out.append(f"{ind}ctx.{'start' if act.start else 'stop'}_program({act.index})")
             elif isinstance(act, ast.Load):
-                expr = self.word(act.expr)
-                out.append(f"{ind}acc = {expr}")
+                self.load(act.expr, "acc", ind)
                 for d in act.dests:
                     if d.is_bit:
                         out.append(f"{ind}if acc: {d.area}[{d.index}] |= {1 << d.bit}")
@@ -159,8 +194,16 @@ def compile_programs(programs: list[ast.Program], namespace: dict, functions: di
                      options: CompileOptions = CompileOptions()) -> tuple[dict[int, list], str]:
     """Compile programs into step functions bound to ``namespace``; returns ({n: [step fns]}, source)."""
     gen = _Gen(programs, functions, options)
-    names = {p.number: gen.program(p) for p in programs}
-    source = "\n".join(gen.lines)
-    code = compile(source, "<stl>", "exec")
+    try:
+        names = {p.number: gen.program(p) for p in programs}
+        source = "\n".join(gen.lines)
+        code = compile(source, "<stl>", "exec")
+    except (RecursionError, MemoryError, SyntaxError) as exc:
+        # name the STEP whose generated code failed: its header comment carries file:line
+        upto = gen.lines[:getattr(exc, "lineno", None) or len(gen.lines)]
+        head = next((ln for ln in reversed(upto) if ln.startswith("def ")), "")
+        where = head.split("# ", 1)[1].split(" STEP")[0] if "# " in head else "<program>:0"
+        file, _, line = where.rpartition(":")
+        raise StlError("expression nested too deeply to compile", file or where, int(line or 0), 1) from None
     exec(code, namespace)  # noqa: S102 - source generated above from validated program objects
     return {n: [namespace[f] for f in fns] for n, fns in names.items()}, source

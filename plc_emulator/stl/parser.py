@@ -29,9 +29,6 @@ class Parser:
     def tok(self) -> Token:
         return self.toks[self.i]
 
-    def peek(self, k: int = 1) -> Token:
-        return self.toks[min(self.i + k, len(self.toks) - 1)]
-
     def next(self) -> Token:
         t = self.toks[self.i]
         self.i = min(self.i + 1, len(self.toks) - 1)
@@ -127,10 +124,17 @@ class Parser:
         return terms[0] if len(terms) == 1 else ast.All(tuple(terms))
 
     def term(self):
-        t = self.tok
-        if t.upper == "N":
+        negations = 0
+        while self.tok.upper == "N":   # iterative: any number of N without recursion
             self.next()
-            return ast.Not(self.term())
+            negations += 1
+        node = self._plain_term()
+        for _ in range(negations):
+            node = ast.Not(node)
+        return node
+
+    def _plain_term(self):
+        t = self.tok
         if t.upper == "NOP":
             self.next()
             return ast.Nop()
@@ -265,7 +269,12 @@ class Parser:
 
 def parse_source(source: str, file: str = "<program>") -> list[ast.Program]:
     """Parse STL source text into programs; raises StlError naming file:line:col."""
-    return Parser(source, file).parse()
+    parser = Parser(source, file)
+    try:
+        return parser.parse()
+    except (RecursionError, MemoryError):
+        t = parser.tok
+        raise StlError("parentheses nested too deeply to load", file, t.line, t.col) from None
 
 
 def parse_file(path: str | Path) -> list[ast.Program]:

@@ -169,3 +169,20 @@ def test_errors_name_file_line_column(src, line, col, fragment):
     assert fragment in str(e)
     assert e.file == "bad.awl" and e.line == line, str(e)
     assert e.col == col, str(e)
+
+
+def test_many_negations_keep_parity_and_long_chains_load():
+    src = "STEP 0\n IF " + "N " * 3001 + "I1.0 THEN SET O1.0 OTHRW SET O1.1\n"
+    cpu = run(src)
+    assert cpu.memory.bit("O1.0"), "3001 negations of a 0 input are true"
+    cpu = run("STEP 0\n THEN LOAD V1 " + "+ V2 " * 400 + "TO R1")
+    assert cpu.memory.word("R1") == 801, "a 400-term chain evaluates left to right"
+    cpu = run("STEP 0\n THEN LOAD V10 - ( V2 * V3 ) SWAP TO R1")
+    assert cpu.memory.word("R1") == (10 - 6) << 8
+
+
+def test_too_deep_parentheses_is_a_load_error_not_a_crash():
+    src = "STEP 0\n THEN LOAD " + "( " * 3000 + "V1" + " )" * 3000 + " TO R1"
+    with pytest.raises(StlError, match="nested too deeply") as err:
+        parse_source(src, "deep.awl")
+    assert err.value.file == "deep.awl" and err.value.line == 2
