@@ -8,7 +8,6 @@ axis is the program's OW130-style word. The same inputs and seed give the same r
 """
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
@@ -239,12 +238,13 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
             end_t = rt
         if end_t is not None and rt >= end_t + settle_s:
             break
-    # frames still in flight at the end are delivered nowhere: count them as lost to the run
-    wire.deliver(math.inf)
     s = wire.stats
+    # received is counted at the PLC's end (datagrams CFM 2's queue got), less the wire's extra
+    # copies; frames still in flight when the run ends never arrived and are reported as such
     counts = {
         "frames_generated": generated, "frames_stalled": stalled, "frames_sent": s.sent,
-        "frames_received": s.delivered_unique, "frames_lost": s.lost, "datagrams_delivered": s.delivered,
+        "frames_received": receiver.stats.received - (s.delivered - s.delivered_unique), "frames_lost": s.lost,
+        "frames_in_flight": wire.in_flight, "datagrams_delivered": s.delivered,
         "datagrams_duplicated": s.duplicated, "datagrams_reordered": s.reordered,
         "datagrams_superseded": receiver.stats.superseded, "datagrams_copied": rig.station.udp.stats.copied,
         "refused_by_window": [int(v) for v in refused], "frames_preroll": len(pre),

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..axis.fhpp import S_ACK
-from ..bench import BenchRun
+from ..bench import FRAME_S, BenchRun
 from . import signals
 from .measurement import SEED_LIMITS, Measurement, TestResult
 
@@ -47,7 +47,9 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
     res.measure("frames.sent", c["frames_sent"], "1", informational=True)
     res.measure("frames.received", c["frames_received"], "1", informational=True)
     res.measure("frames.lost", c["frames_lost"], "1", informational=True)
-    res.measure("frames.accounting_error", c["frames_sent"] - c["frames_received"] - c["frames_lost"], "1",
+    res.measure("frames.in_flight_at_end", c["frames_in_flight"], "1", informational=True)
+    res.measure("frames.accounting_error",
+                c["frames_sent"] - c["frames_received"] - c["frames_lost"] - c["frames_in_flight"], "1",
                 0, 0, SRC_COUNTS)
     res.measure("startup_s", run.startup_s, "s", 0.0, 15.0, "issue 3: start-up completes within a documented "
                 "time (15 s, README)")
@@ -55,7 +57,7 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         a = f"a{k}"
         refused = c["refused_by_window"][k - 1]
         res.measure(f"{a}.frames_refused_by_window", refused, "1", informational=True)
-        res.measure(f"{a}.refused_fraction", refused / max(c["frames_received"], 1), "1", informational=True)
+        res.measure(f"{a}.refused_fraction", refused / max(c["datagrams_delivered"], 1), "1", informational=True)
         actual, nominal = rec[f"{a}.actual_mm"], rec[f"{a}.nominal_mm"]
         spos = rec[f"{a}.spos"].astype(np.int64)
         live = sel & ((spos >> (S_ACK - 8)) & 1).astype(bool)
@@ -66,7 +68,8 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         for what, ch in (("cmd", f"{a}.stroke_cmd_mm"), ("actual", f"{a}.actual_mm")):
             x = rec[ch][sel] * 1e-3
             if what == "cmd":  # the frame value changes every 10 ms: differentiate the 10 ms samples
-                tt, xx = t[sel][::5], x[::5]
+                stride = max(1, round(FRAME_S / run.metadata["scan_s"]))
+                tt, xx = t[sel][::stride], x[::stride]
             else:
                 tt, xx = t[sel], x
             pk = signals.motion_peaks(tt, xx, STROKE_REF_M, SMOOTH_S)

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..axis.fhpp import S_MC
 from ..axis.measure import single_axis_program
-from ..bench import BenchRun, RunFaults, run_lockstep, strokes_frame
+from ..bench import FRAME_S, BenchRun, RunFaults, run_lockstep, strokes_frame
 from ..cueing.frame import FrameLayout, load_layout
 from ..rig import DEFAULT_RIG, VirtualRig
 from . import signals
@@ -22,7 +22,6 @@ from .measurement import TestResult
 REPO = Path(__file__).resolve().parents[2]
 APPENDIX_C = REPO / "fixtures" / "plc" / "appendix_c.awl"
 THREE_AXIS = REPO / "fixtures" / "plc" / "three_axis.awl"
-FRAME_S = 0.010
 BAND_MM = 1.0
 T_IN_S = (1.1, 1.7)
 SEED_FINAL_MM = {1: 69.21 - 69.99, 2: 69.15 - 69.99, 3: 69.18 - 69.99}
@@ -47,10 +46,11 @@ def step_rig(axis: int, rig_yaml: str | Path = DEFAULT_RIG, program: str | Path 
     its own; a passive partner dragged through the coupling is not that test).
     """
     if program is None and axis != 1:
-        tmp = Path(tempfile.mkdtemp(prefix="hil-step-"))
-        program = tmp / f"axis{axis}.awl"
-        program.write_text(single_axis_program(THREE_AXIS.read_text(), axis))
-        coupling = 0.0 if coupling is None else coupling
+        with tempfile.TemporaryDirectory(prefix="hil-step-") as tmp:
+            path = Path(tmp) / f"axis{axis}.awl"
+            path.write_text(single_axis_program(THREE_AXIS.read_text(), axis))
+            return VirtualRig.from_files(path, rig_yaml, coupling=0.0 if coupling is None else coupling,
+                                         axis_overrides=axis_overrides)
     return VirtualRig.from_files(program or APPENDIX_C, rig_yaml, coupling=coupling, axis_overrides=axis_overrides)
 
 

@@ -103,3 +103,13 @@ def test_faults_never_crash_and_counts_add_up(name, faults, report_dir):
         assert 0.15 < c["frames_lost"] / c["frames_sent"] < 0.25
     if name in ("supply", "encoder"):
         assert "FAULT raised on axes [1]" in findings[0] or "raised FAULT" in findings[0], findings[0]
+
+
+def test_frames_still_on_the_wire_at_the_end_are_counted_not_received():
+    # 3 s of latency against the 1 s the run goes on after the last frame: the tail never arrives
+    run, result = run_lap("synthetic", None, "2dof", DEFAULT_RIG, faults=RunFaults(WireFaults(delay_s=3.0)),
+                          duration_s=6.0, progress=False)
+    c = run.counts
+    assert 150 <= c["frames_in_flight"] <= 250          # about 2 s of 10 ms frames
+    assert c["frames_received"] == c["frames_sent"] - c["frames_in_flight"]
+    assert _value(result, "frames.accounting_error").value == 0

@@ -2,7 +2,8 @@
 
 Each round (FUZZ_EXAMPLES per property test, default 500: about 30 s here) uses a new hypothesis
 seed; the examples tried are summed from hypothesis's statistics and reported at the end; a
-round that has begun is finished, so the run can overrun FUZZ_SECONDS by up to one round. Exits 1 as soon as a round finds a failure.
+round that has begun is finished, so the run can overrun FUZZ_SECONDS by up to one round.
+Exits 1 as soon as a round finds a failure.
 """
 from __future__ import annotations
 
