@@ -92,9 +92,11 @@ class PlcMachine(RuleBasedStateMachine):
         reply = handle(data, mem)
         if reply is not None and Header.unpack(reply).error:
             assert {k: list(v) for k, v in mem.areas.items()} == before
+        else:   # random bytes can make a valid send: the writer is then EasyIP, not the program
+            self.outside = _flags_outside_area(self.rig)
 
     @rule(offset=st.integers(200, 300), words=st.lists(st.integers(0, 0xFFFF), max_size=8))
-    def write_unused_registers_is_read_back(self, offset, words):
+    def write_flag_words_is_read_back(self, offset, words):
         mem = self.rig.station.memory
         handle(send_packet(TYPE_FLAG, offset, words), mem)
         self.outside = _flags_outside_area(self.rig)
