@@ -38,7 +38,7 @@ AXIS = {
     "software_limit_low": ("mm", -2000.0, 2000.0), "software_limit_high": ("mm", -2000.0, 2000.0),
     "homing_method": ("1", -18.0, 35.0), "homing_offset": ("mm", -2000.0, 2000.0),
     "homing_velocity": ("mm/s", 0.1, 500.0), "homing_following_limit": ("mm", 0.1, 50.0),
-    "supply_min": ("bar", 0.0, 12.0), "reset_hold": ("ms", 0.0, 1000.0),
+    "supply_min": ("bar", 0.0, 12.0), "supply_max": ("bar", 0.0, 16.0), "reset_hold": ("ms", 0.0, 1000.0),
     "gain_position": ("1/m", 0.0, 1e4), "gain_velocity": ("s/m", 0.0, 1e3),
     "gain_acceleration": ("s2/m", 0.0, 100.0), "feedforward_velocity": ("s/m", 0.0, 100.0),
     "feedforward_acceleration": ("s2/m", 0.0, 100.0), "gain_force": ("1/N", 0.0, 1.0),

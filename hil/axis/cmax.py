@@ -59,6 +59,9 @@ class Cmax:
         self._reset_since: float | None = None
         self._last_inputs = bytes(8)
         self._tol = axis_cfg["tolerance"]
+        # PNU 1141: supply must be within 3.0..10.0 bar (config in SI: Pa gauge)
+        self._supply_lo = axis_cfg["supply_min"] - 1e-6
+        self._supply_hi = axis_cfg["supply_max"] + 1e-6
         self._vstill = axis_cfg["standstill_velocity"]
         self._speed_scale = 100.0 / axis_cfg["velocity"]
 
@@ -112,7 +115,8 @@ class Cmax:
 
     def _supervise(self) -> None:
         p, c = self.p.item, self.c
-        if p(L.P_PS) - p(L.P_PATM) < self.cfg["supply_min"] - 1e-6:
+        supply_pa = p(L.P_PS) - p(L.P_PATM)
+        if not self._supply_lo <= supply_pa <= self._supply_hi:
             self._raise("supply_pressure")
         if c.item(L.C_ENC_FAULT) != 0.0:
             self._raise("encoder")
@@ -128,7 +132,7 @@ class Cmax:
             if self._prev.bit(F.RESET):
                 return          # no rising edge
             self._reset_since = self.now_s
-        if self.now_s - self._reset_since + 1e-12 >= self.cfg["reset_hold"]:
+        if self.now_s - self._reset_since > self.cfg["reset_hold"] + 1e-12:   # held > 10 ms
             self.warning = None
             self.fault = None
             self._reset_since = None

@@ -30,6 +30,17 @@ def test_supply_below_pnu_1141_minimum_faults_the_axis(repo):
     assert rig.state().mode[0] == 0                # F2: controller off, valve centred
 
 
+def test_supply_above_pnu_1141_maximum_faults_the_axis(repo):
+    rig = _running(repo)
+    rig.set_supply_pressure(10.0)                  # exactly the upper limit: still fine
+    drive(rig, lambda t: (10, 10, 10), 0.05, record=False)
+    assert rig.axes[0].fault is None
+    rig.set_supply_pressure(10.5)
+    drive(rig, lambda t: (10, 10, 10), 0.01, record=False)
+    assert rig.axes[0].fault == "supply_pressure"
+    assert rig.station.memory.word("IW128") & (1 << F.S_FAULT)
+
+
 def test_encoder_fault_is_reported_and_loses_the_reference(repo):
     rig = _running(repo)
     rig.inject_encoder_fault(1)
