@@ -1,6 +1,8 @@
 """Load and validate fixtures/rig.yaml into SI parameters for the virtual rig."""
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -113,6 +115,9 @@ def _check_axis(path: str, name: str, a: dict[str, float]) -> None:
         raise RigConfigError(f"{path}: {name}.rod: must be smaller than bore")
     if a["software_limit_low"] > a["software_limit_high"]:
         raise RigConfigError(f"{path}: {name}.software_limit_low: above software_limit_high")
+    if a["software_limit_low"] < 0.0 or a["software_limit_high"] > a["stroke"]:
+        raise RigConfigError(f"{path}: {name}.software_limit_high: the software end positions must lie "
+                             f"within the 0..{a['stroke'] * 1e3:g} mm stroke")
     if int(a["homing_method"]) not in HOMING_METHODS or a["homing_method"] != int(a["homing_method"]):
         raise RigConfigError(f"{path}: {name}.homing_method: must be one of {HOMING_METHODS}")
     if a["friction_static"] < a["friction_coulomb"]:
@@ -125,8 +130,12 @@ def load_rig_config(path: str | Path = "fixtures/rig.yaml") -> RigConfig:
     try:
         with open(path, encoding="utf-8") as f:
             data = yaml.safe_load(f)
-    except (OSError, yaml.YAMLError) as exc:
-        raise RigConfigError(f"{path}: cannot read: {exc}") from exc
+    except OSError as exc:
+        raise RigConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f":{mark.line + 1}:{mark.column + 1}" if mark else ""
+        raise RigConfigError(f"{path}{where}: not valid YAML ({getattr(exc, 'problem', None) or 'syntax'})") from None
     if not isinstance(data, dict) or data.get("schema") != "rig/1":
         raise RigConfigError(f"{path}: schema: expected 'rig/1'")
     clocks = _section(path, data, "clocks", CLOCKS)
@@ -152,7 +161,8 @@ def load_rig_config(path: str | Path = "fixtures/rig.yaml") -> RigConfig:
             raise RigConfigError(f"{path}: platform.{key}: missing key or unit not 'm'")
         pts = raw.get("value")
         ok = (isinstance(pts, list) and len(pts) == 3
-              and all(isinstance(p, list) and len(p) == 3 and all(isinstance(c, (int, float)) for c in p)
+              and all(isinstance(p, list) and len(p) == 3
+                      and all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in p)
                       for p in pts))
         if not ok:
             raise RigConfigError(f"{path}: platform.{key}: expected three [x, y, z] points in m")
