@@ -4,8 +4,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hil.cueing.vestibular import (CANAL_TA_S, CANAL_TL_S, CANAL_TS_S, Vestibular, canal_tf, dead_zone,
-                                   otolith_tf)
+from hil.cueing.vestibular import (CANAL_TA_S, CANAL_THRESHOLD_RADPS, CANAL_TL_S, CANAL_TS_S, OTO_THRESHOLD_MPS2,
+                                   Vestibular, canal_tf, dead_zone, otolith_tf)
+
+
+def test_constants_are_table_4_1_and_4_2():
+    # seed Table 4-1 (roll, pitch, yaw) and Table 4-2, written out here, not read from the code
+    assert CANAL_TL_S == (6.1, 5.3, 10.2)
+    assert CANAL_TS_S == (0.1, 0.1, 0.1) and CANAL_TA_S == (30.0, 30.0, 30.0)
+    assert np.rad2deg(CANAL_THRESHOLD_RADPS) == pytest.approx([3.0, 3.6, 2.6], rel=1e-12)
+    assert OTO_THRESHOLD_MPS2 == (0.17, 0.17, 0.28)
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
