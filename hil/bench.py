@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .axis import layout as L
-from .axis.fhpp import S_ACK, S_MC, S_REF
 from .cueing.frame import FrameLayout, load_layout
 from .recorder import Recorder, bench_channels
 from .rig import VirtualRig
@@ -92,18 +91,13 @@ def driven_axes(rig: VirtualRig) -> tuple[int, ...]:
     return tuple(k for k in (1, 2, 3) if mem.areas["O"][rig.station.slot_word(k)] & 1)
 
 
-def _started(rig: VirtualRig, axes) -> bool:
-    ready = 1 << S_REF | 1 << S_ACK | 1 << S_MC
-    return bool(axes) and all(rig.axes[a - 1].status_word & ready == ready for a in axes)
-
-
 def start_up(rig: VirtualRig, limit_s: float = 15.0) -> float:
     """Scan with no frames until every driven axis is referenced, has acknowledged START and is at
     its start-up setpoint (MC) [s]: the moment a sender may start."""
     t0 = rig.t_s
     while True:
         rig.step_scan()
-        if rig.t_s - t0 > 0.05 and _started(rig, driven_axes(rig)):
+        if rig.t_s - t0 > 0.05 and rig.ready(driven_axes(rig), motion_complete=True):
             return rig.t_s - t0
         if rig.t_s - t0 > limit_s:
             raise StartupError(f"start-up not complete after {limit_s:g} s: axes {driven_axes(rig)} "

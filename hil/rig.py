@@ -11,6 +11,7 @@ from plc_emulator.station import Station
 from .axis import layout as L
 from .axis.axis import initial_state, param_row
 from .axis.cmax import Cmax
+from .axis.fhpp import S_ACK, S_MC, S_REF
 from .axis.integrator import advance
 from .platform import Platform
 from .rig_config import RigConfig, load_rig_config
@@ -80,6 +81,12 @@ class VirtualRig:
         if axis_overrides:
             cfg = cfg.with_axis(**axis_overrides)
         return cls(Station.from_file(program, frame_yaml=frame_yaml), cfg, platform, coupling, limit_refusal)
+
+    def ready(self, axes, motion_complete: bool = False) -> bool:
+        """True once each of ``axes`` (1..3) is referenced and has acknowledged START (the program's
+        P4 is live); with ``motion_complete`` also MC: standing at its start-up setpoint."""
+        need = 1 << S_REF | 1 << S_ACK | ((1 << S_MC) if motion_complete else 0)
+        return bool(axes) and all(self.axes[a - 1].status_word & need == need for a in axes)
 
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) the integrator without advancing anything."""

@@ -54,7 +54,7 @@ def drive(rig, strokes_fn, seconds: float, record: bool = True) -> Trace | None:
 
 def started(rig, axes=(1,)) -> bool:
     """True once each axis is referenced and has acknowledged START (the program's P4 is live)."""
-    return all(rig.axes[a - 1].status_word & (1 << F.S_REF) and rig.axes[a - 1].ack for a in axes)
+    return rig.ready(axes)
 
 
 def start_up(rig, stroke_mm: int = 10, axes=(1,), limit_s: float = 10.0) -> float:
