@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..axis.fhpp import S_FAULT
 from ..bench import BenchRun, RunFaults
+from .signals import bit
 
 
 def _window(run: BenchRun, start_s: float, length_s: float) -> np.ndarray:
@@ -48,14 +50,14 @@ def fault_findings(run: BenchRun, faults: RunFaults) -> list[str]:
                    "the axes stay where they were.")
     if faults.supply_drop_at_s is not None:
         after = run.recording.t - run.lap_start_s >= faults.supply_drop_at_s
-        faulted = [k for k in axes if np.any((rec[f"a{k}.scon"][after].astype(int) >> 3) & 1)]
+        faulted = [k for k in axes if np.any(bit(rec[f"a{k}.scon"][after], S_FAULT))]
         out.append(f"supply drop to {faults.supply_bar:g} bar at {faults.supply_drop_at_s:g} s: below the "
                    f"CMAX's 3.0 bar minimum (PNU 1141); FAULT raised on axes {faulted or 'none'}. Appendix C "
                    "does not watch FAULT after start-up, keeps writing OW130 and never sends RESET.")
     if faults.encoder_fault_at_s is not None:
         k = faults.encoder_axis
         after = run.recording.t - run.lap_start_s >= faults.encoder_fault_at_s
-        f = bool(np.any((rec[f"a{k}.scon"][after].astype(int) >> 3) & 1))
+        f = bool(np.any(bit(rec[f"a{k}.scon"][after], S_FAULT)))
         out.append(f"encoder fault on axis {k} at {faults.encoder_fault_at_s:g} s: the CMAX "
                    f"{'raised' if f else 'did not raise'} FAULT; the program does not react to it.")
     if out:

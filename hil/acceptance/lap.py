@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..axis.fhpp import S_ACK
+from ..axis.fhpp import S_ACK, S_FAULT
 from ..bench import FRAME_S, BenchRun
 from . import signals
 from .measurement import SEED_LIMITS, Measurement, TestResult
@@ -83,7 +83,7 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         piston = rec[f"{a}.piston_mm"][sel]
         res.measure(f"{a}.piston_min_mm", float(piston.min()), "mm", 0.0, None, SRC_STOPS)
         res.measure(f"{a}.piston_max_mm", float(piston.max()), "mm", None, 250.0, SRC_STOPS)
-        res.measure(f"{a}.fault_events", _rising((rec[f"{a}.scon"].astype(np.int64) >> 3) & 1), "1",
+        res.measure(f"{a}.fault_events", _rising(signals.bit(rec[f"{a}.scon"], S_FAULT)), "1",
                     None, 0, SRC_FAULT)
         res.measure(f"{a}.mode_switches", float(np.ptp(rec[f"{a}.switches"][sel])), "1", informational=True)
     rear = [k for k in (2, 3) if k in run.driven_axes]
