@@ -64,9 +64,3 @@ class Platform:
         dz = np.asarray(strokes_m, dtype=float) - reference_m
         heave, roll, pitch = np.linalg.lstsq(a, dz, rcond=None)[0]
         return float(heave), float(roll), float(pitch)
-
-    def rear_coupling_force(self, x2_m: float, x3_m: float, v2: float = 0.0, v3: float = 0.0,
-                            mass_kg: float = 26.5) -> float:
-        """Force [N] the structure puts on actuator 2 (actuator 3 gets the opposite)."""
-        free = self.misalignment * 0.5 * (x2_m + x3_m)
-        return -self.coupling_n_per_m * (x2_m - x3_m - free) - self.coupling_damping(mass_kg) * (v2 - v3)

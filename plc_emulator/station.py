@@ -66,7 +66,7 @@ class Station:
         for slot, module in self.slots.items():
             if module is None:
                 continue
-            w = FIRST_SLOT_WORD + WORDS_PER_SLOT * (slot - 1)
+            w = self.slot_word(slot)
             inputs = module.bus_cycle(_SLOT.pack(*out_words[w:w + WORDS_PER_SLOT]))
             if len(inputs) != SLOT_BYTES:
                 raise ValueError(f"module in slot {slot} returned {len(inputs)} bytes, expected {SLOT_BYTES}")

@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from hil.cueing import xsim
+from hil.cueing.xsim import G_MPS2
 from hil.cueing.errors import TelemetryError
 
 DT_S = 0.01
-G_MPS2 = 9.81
 #: physical clamps applied before anything reaches a cueing mode
 F_LIMIT_MPS2 = 50.0
 ANGLE_LIMIT_RAD = np.pi

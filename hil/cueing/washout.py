@@ -15,8 +15,8 @@ import numpy as np
 from hil.cueing import filters as flt
 from hil.cueing.config import WashoutConfig
 from hil.cueing.kinematics import rotation_zyx
+from hil.cueing.xsim import G_MPS2
 
-G_MPS2 = 9.81
 
 
 @dataclass
