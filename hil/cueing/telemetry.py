@@ -235,10 +235,13 @@ def read_xsim_csv(path) -> Stream:
     _, a = _read_csv(path, XSIM_COLUMNS, integer=True)
     f, ang = xsim.raw_to_si(a[:, 1:7])
     s = sanitize_resample(a[:, 0], f, ang, None, source=str(path))
-    # resample the integers themselves (nearest-lower sample: the plugin saw whole values)
     t = a[:, 0] - a[0, 0]
-    order = np.searchsorted(t, s.t_s + 1e-9, side="right") - 1
-    s.raw = a[np.clip(order, 0, len(a) - 1), 1:7].astype(np.int64)
+    clean = (len(t) == len(s.t_s) and not any(s.counts.values())
+             and np.allclose(t, s.t_s, atol=1e-6))
+    # a clean 10 ms file keeps its integers exactly (what the plugin saw); anything the rules had
+    # to touch (jitter, duplicates, NaN, gaps, resets) is taken from the sanitised stream instead,
+    # so the raw values and the counts describe the same samples
+    s.raw = a[:, 1:7].astype(np.int64) if clean else xsim.si_to_raw(s.f_mps2, s.angles_rad)
     return s
 
 
