@@ -133,16 +133,20 @@ def test_standstill_switches_to_holding_force(repo):
     b = Bench(repo)
     b.home()
     start, cont = F.bits(F.START) >> 8, F.bits(F.CONT)
-    b.cycle(OPERATE, start, cont, 100, 2000, n=1500)
-    modes = []
-    for _ in range(200):
+    modes, still = [], []
+    for _ in range(1900):                                # 20 mm, then time to come to rest
         b.cycle(OPERATE, start, cont, 100, 2000)
         modes.append(b.C[0, L.C_MODE])
+        still.append(b.C[0, L.C_TSTILL])
     err = abs(b.C[0, L.C_XN] - b.C[0, L.C_XM])
-    if err <= b.P[0, L.P_WIN]:
-        assert modes[-1] == L.MODE_HOLD          # within 70 % of tolerance and still: holding force
-    else:
-        assert modes[-1] == L.MODE_POSITION      # stopped outside the window: stays in position control
+    # the axis stops short (valve overlap) but inside 70 % of the 1 mm tolerance: it must hold
+    assert err <= b.P[0, L.P_WIN] and b.P[0, L.P_WIN] == pytest.approx(0.7e-3)
+    assert modes[-1] == L.MODE_HOLD
+    # and never sooner than 200 ms of quiet (the timer counts 1 ms control cycles, 2 per bus cycle)
+    switches = [k for k in range(1, len(modes)) if modes[k] == L.MODE_HOLD and modes[k - 1] == L.MODE_POSITION]
+    assert switches, "the switch to holding force happened in the recorded cycles"
+    for k in switches:
+        assert still[k - 1] >= 0.2 - 2e-3 - 1e-9, (k, still[k - 1])
     # a new target outside the window brings position control back
     b.cycle(OPERATE, start, cont, 100, 4000, n=5)
     assert b.C[0, L.C_MODE] == L.MODE_POSITION
