@@ -20,17 +20,6 @@ def _fail(msg: str) -> int:
     return EXIT_BAD_INPUT
 
 
-def port(text: str) -> int:
-    """argparse type: a UDP port 0..65535 (0 lets the OS pick a free one)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
-    if not 0 <= v <= 65535:
-        raise argparse.ArgumentTypeError(f"port {v} outside 0..65535")
-    return v
-
-
 def positive(text: str) -> float:
     """argparse type: a duration > 0 s."""
     try:

@@ -15,8 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
+from plc_emulator.config_errors import port_arg
+
 from .bench_commands import DEFAULT_CUEING, EXIT_FAIL, LAP_HELP, PROGRAMS, _fail, _print_result, \
-    _startup_failed, add_fault_options, faults_from, head, input_errors, port, positive, run_lap
+    _startup_failed, add_fault_options, faults_from, head, input_errors, positive, run_lap
 
 ZERO_POINT_MM = 70.0
 PARK_BAND_MM = 1.0 + 0.8
@@ -329,8 +331,8 @@ def register_realtime(sub) -> None:
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
     p.add_argument("--coupling", type=float, default=None, help="rear-pair coupling [N/m] (default: rig YAML)")
     p.add_argument("--bind", default="127.0.0.1", help="address for both sockets (default 127.0.0.1)")
-    p.add_argument("--udp-port", type=port, default=1024, help="frame port (default 1024; 0 picks a free one)")
-    p.add_argument("--easyip-port", type=port, default=995, help="EasyIP port (default 995; 0 picks a free one)")
+    p.add_argument("--udp-port", type=port_arg, default=1024, help="frame port (default 1024; 0 picks a free one)")
+    p.add_argument("--easyip-port", type=port_arg, default=995, help="EasyIP port (default 995; 0 picks a free one)")
     p.add_argument("--duration", type=positive, default=float("inf"), help="stop after S seconds")
     p.add_argument("--quiet", action="store_true", help="no status line")
     add_fault_options(p, sender=False)
@@ -343,7 +345,7 @@ def register_realtime(sub) -> None:
                        "--allow-motion. Ctrl-C parks the rig at the 70 mm zero point.")
     p.add_argument("lap", help=LAP_HELP)
     p.add_argument("--plc", required=True, metavar="HOST[:PORT]", help="the PLC's frame address (port 1024)")
-    p.add_argument("--easyip-port", type=port, default=995, help="the PLC's EasyIP port (default 995)")
+    p.add_argument("--easyip-port", type=port_arg, default=995, help="the PLC's EasyIP port (default 995)")
     p.add_argument("--allow-motion", action="store_true", help="allow a non-loopback target: this moves a rig")
     p.add_argument("--force-unsafe", action="store_true", help="stream even if the virtual run FAILs")
     p.add_argument("--cueing", default=None, help="appendix-d, 3dof or 2dof (default by --platform)")

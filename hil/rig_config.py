@@ -8,6 +8,8 @@ from pathlib import Path
 
 import yaml
 
+from plc_emulator.config_errors import yaml_error
+
 #: unit name in the YAML -> factor to SI
 UNIT_TO_SI = {
     "ms": 1e-3, "s": 1.0, "bar": 1e5, "K": 1.0, "m/s2": 1.0, "mm": 1e-3, "m": 1.0, "cm3": 1e-6,
@@ -133,9 +135,7 @@ def load_rig_config(path: str | Path = "fixtures/rig.yaml") -> RigConfig:
     except OSError as exc:
         raise RigConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f":{mark.line + 1}:{mark.column + 1}" if mark else ""
-        raise RigConfigError(f"{path}{where}: not valid YAML ({getattr(exc, 'problem', None) or 'syntax'})") from None
+        raise RigConfigError(yaml_error(path, exc)) from None
     if not isinstance(data, dict) or data.get("schema") != "rig/1":
         raise RigConfigError(f"{path}: schema: expected 'rig/1'")
     clocks = _section(path, data, "clocks", CLOCKS)

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .config_errors import port_arg
 from .loopback import LoopbackModule
 from .net.easyip_server import EasyIpServer
 from .net.receive import UdpReceiver
@@ -11,16 +12,6 @@ from .realtime import RealtimeLoop
 from .receive_config import DEFAULT_FRAME_YAML, ConfigError, load_receive_config
 from .station import Station
 from .stl import StlError, parse_file
-
-
-def _port(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
-    if not 0 <= v <= 65535:
-        raise argparse.ArgumentTypeError(f"port {v} outside 0..65535")
-    return v
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -33,7 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
         "client can play the CMAX. Stop with Ctrl-C.")
     p.add_argument("program", help="the .awl program file")
     p.add_argument("--bind", default="127.0.0.1", help="address to bind both sockets (default 127.0.0.1)")
-    p.add_argument("--udp-port", type=_port, default=None,
+    p.add_argument("--udp-port", type=port_arg, default=None,
                    help="UDP port for frames (default: udp_port of the frame YAML, 1024)")
     p.add_argument("--easyip-port", type=int, default=995, help="EasyIP UDP port (default 995)")
     p.add_argument("--scan-ms", type=float, default=2.0, help="scan period in ms (default 2)")

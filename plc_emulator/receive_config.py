@@ -6,6 +6,7 @@ from pathlib import Path
 
 import yaml
 
+from .config_errors import yaml_error
 from .stl.operands import AREA_WORDS
 
 #: the frame layout shared by the sender and the PLC emulator
@@ -47,9 +48,7 @@ def load_receive_config(path: str | Path = DEFAULT_FRAME_YAML) -> ReceiveConfig:
     except OSError as exc:
         raise ConfigError(f"{file}: cannot read ({exc.strerror})") from None
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f":{mark.line + 1}:{mark.column + 1}" if mark else ""
-        raise ConfigError(f"{file}{where}: not valid YAML ({getattr(exc, 'problem', exc)})") from None
+        raise ConfigError(yaml_error(file, exc)) from None
     if not isinstance(doc, dict):
         raise ConfigError(f"{file}: expected a mapping at the top level")
     base = _int(doc, "receive_base_flag_word", 0, AREA_WORDS["F"] - 1, file)
