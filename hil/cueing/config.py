@@ -6,6 +6,8 @@ from pathlib import Path
 
 import yaml
 
+from plc_emulator.config_errors import yaml_error
+
 from hil.cueing.errors import ConfigError
 from hil.cueing.filters import TRANSLATIONAL_VARIANTS
 
@@ -92,13 +94,15 @@ def load_config(mode_or_path: str | Path):
     """Load a mode by name (fixtures/cueing/<name>.yaml) or a YAML path; validated dataclass."""
     s = str(mode_or_path)
     path = FIXTURES / f"{s}.yaml" if s in MODES else Path(s)
+    if s not in MODES and path.suffix.lower() not in (".yaml", ".yml"):
+        raise ValueError(f"unknown cueing mode {s!r}: use one of {', '.join(MODES)} or a mode YAML file")
     try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as exc:
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(path, "<file>",
-                          f"cannot read: {exc.strerror} (modes: {', '.join(MODES)})") from None
+                          f"cannot read: {getattr(exc, 'strerror', None) or exc} (modes: {', '.join(MODES)})") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(path, "<file>", f"invalid YAML: {exc}".splitlines()[0]) from None
+        raise ValueError(yaml_error(str(path), exc)) from None
     if not isinstance(doc, dict):
         raise ConfigError(path, "<file>", "must be a mapping")
     mode = doc.get("mode")
