@@ -240,6 +240,7 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
         "frames_received": receiver.stats.received - (s.delivered - s.delivered_unique), "frames_lost": s.lost,
         "frames_in_flight": wire.in_flight, "datagrams_delivered": s.delivered,
         "datagrams_duplicated": s.duplicated, "datagrams_reordered": s.reordered,
+        "datagrams_out_of_order": s.out_of_order,
         "datagrams_superseded": receiver.stats.superseded, "datagrams_copied": rig.station.udp.stats.copied,
         "refused_by_window": [int(v) for v in refused], "frames_preroll": len(pre),
     }

@@ -52,6 +52,7 @@ class WireStats:
     reordered: int = 0
     delivered: int = 0         # datagrams handed to the receiver, copies included
     delivered_unique: int = 0  # distinct sent datagrams that arrived at least once
+    out_of_order: int = 0      # arrived after a datagram that was sent later
     latency_s: list = field(default_factory=list)
 
 
@@ -65,6 +66,7 @@ class Wire:
         self._heap: list[tuple[float, int, int, float, bytes]] = []
         self._seq = 0
         self._seen: set[int] = set()
+        self._newest_id = 0
 
     def send(self, t_s: float, datagram: bytes) -> None:
         """Put one datagram on the wire at time ``t_s`` [s]."""
@@ -98,6 +100,9 @@ class Wire:
             if frame_id not in self._seen:
                 self._seen.add(frame_id)
                 self.stats.delivered_unique += 1
+            if frame_id < self._newest_id:
+                self.stats.out_of_order += 1
+            self._newest_id = max(self._newest_id, frame_id)
         return out
 
     @property

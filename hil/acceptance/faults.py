@@ -33,9 +33,10 @@ def fault_findings(run: BenchRun, faults: RunFaults) -> list[str]:
                    f"newest datagram per call ({c['datagrams_superseded']} superseded), so a copy of the same "
                    "frame changes nothing.")
     if w.reorder:
-        out.append(f"reordering {w.reorder:.0%}: {c['datagrams_reordered']} datagrams overtaken; the program "
-                   "has no sequence number, so a late old frame is applied as if new and the setpoint "
-                   "steps back for one frame period.")
+        out.append(f"reordering {w.reorder:.0%}: {c['datagrams_reordered']} datagrams held back, "
+                   f"{c['datagrams_out_of_order']} arrived after a newer one; the program has no sequence "
+                   "number and CFM 2 takes the newest arrival, so each late old frame was applied as if new "
+                   "(the setpoint stepped back until the next frame).")
     if w.delay_s or w.jitter_s:
         out.append(f"delay {w.delay_s * 1e3:g} ms + jitter up to {w.jitter_s * 1e3:g} ms: the setpoint lags the "
                    "sender by that much; the program cannot see it.")

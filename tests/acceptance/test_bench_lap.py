@@ -101,6 +101,8 @@ def test_faults_never_crash_and_counts_add_up(name, faults, report_dir):
         assert "held the last setpoint" in findings[0]
     if name == "loss":
         assert 0.15 < c["frames_lost"] / c["frames_sent"] < 0.25
+    if name == "reorder":   # a datagram held back 15 ms is overtaken by the next one, 10 ms later
+        assert 0 < c["datagrams_out_of_order"] <= c["datagrams_reordered"]
     if name in ("supply", "encoder"):
         assert "FAULT raised on axes [1]" in findings[0] or "raised FAULT" in findings[0], findings[0]
 

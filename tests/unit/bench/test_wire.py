@@ -32,6 +32,8 @@ def test_faults_are_repeatable_and_counts_add_up():
     # 2000 draws at p = 0.1: binomial sd ~ 13, so 0.1 +- 0.02 is a > 7 sigma band
     assert 0.08 < s.lost / s.sent < 0.12
     assert g1 != sorted(g1), "reordering changes the order"
+    late = sum(1 for k in range(1, len(g1)) if g1[k] < max(g1[:k]))
+    assert s.out_of_order == late, "out-of-order arrivals counted as the receiver sees them"
 
 
 def test_delay_shifts_arrival():
