@@ -81,6 +81,23 @@ def faults_from(args):
                      args.encoder_fault_at, args.encoder_axis)
 
 
+def _acceptance(run_fn, kind: str, report_dir) -> int:
+    """Run one acceptance (``run_fn() -> (BenchRun, TestResult)``), write its report, print the verdict.
+
+    Bad input exits 2 with one line; a rig that never starts up is a FAIL (1) without a report.
+    """
+    from .bench import StartupError
+    from .report import write_report
+    try:
+        run, result = run_fn()
+    except StartupError as exc:
+        return _startup_failed(exc)
+    except input_errors() as exc:
+        return _fail(str(exc))
+    files = write_report(result, run.recording, Path(report_dir), kind=kind, save_recording=True)
+    return _print_result(result, files)
+
+
 def _print_result(result, files) -> int:
     from .acceptance import render_table
     print(render_table(result))
@@ -94,18 +111,9 @@ def _print_result(result, files) -> int:
 def cmd_step_test(args) -> int:
     """Step-response acceptance of one axis through frames, the PLC program and the axis."""
     from .acceptance.step import run_step
-    from .bench import StartupError
-    from .report import write_report
     if not (0 <= args.from_mm <= 255 and 0 <= args.to_mm <= 255) or args.from_mm == args.to_mm:
         return _fail(f"--from {args.from_mm} / --to {args.to_mm}: two different strokes 0..255 mm are needed")
-    try:
-        run, result = run_step(args.axis, args.from_mm, args.to_mm, args.rig)
-    except StartupError as exc:
-        return _startup_failed(exc)
-    except input_errors() as exc:
-        return _fail(str(exc))
-    files = write_report(result, run.recording, Path(args.report), kind="step", save_recording=True)
-    return _print_result(result, files)
+    return _acceptance(lambda: run_step(args.axis, args.from_mm, args.to_mm, args.rig), "step", args.report)
 
 
 # --- hil lap ---------------------------------------------------------------------------------
@@ -176,18 +184,8 @@ def head(stream, seconds: float):
 
 def cmd_lap(args) -> int:
     """Live-lap acceptance on the virtual rig."""
-    from .bench import StartupError
-    from .report import write_report
-    try:
-        faults = faults_from(args)
-        run, result = run_lap(args.lap, args.cueing, args.platform, args.rig, args.program, faults,
-                              args.coupling, args.duration)
-    except StartupError as exc:
-        return _startup_failed(exc)
-    except input_errors() as exc:
-        return _fail(str(exc))
-    files = write_report(result, run.recording, Path(args.report), kind="lap", save_recording=True)
-    return _print_result(result, files)
+    return _acceptance(lambda: run_lap(args.lap, args.cueing, args.platform, args.rig, args.program,
+                                       faults_from(args), args.coupling, args.duration), "lap", args.report)
 
 
 def register(sub) -> None:
