@@ -148,9 +148,7 @@ def strokes_frame(layout: FrameLayout, t_s: float, strokes, phase: str):
     """A Frame at ``t_s`` carrying ``strokes`` [mm] (pose words zero), encoded to ``layout``."""
     from .cueing.source import Frame
     s = tuple(int(v) for v in strokes)
-    vals = {"stroke1_mm": s[0], "stroke2_mm": s[1], "stroke3_mm": s[2], "roll_mrad": 0, "pitch_mrad": 0,
-            "heave_mm": 0}
-    return Frame(t_s, (0.0, 0.0, 0.0), s, layout.encode({f: v for f, v in vals.items() if f in layout.fields}), phase)
+    return Frame(t_s, (0.0, 0.0, 0.0), s, layout.encode_strokes(s), phase)
 
 
 def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFaults(),

@@ -83,13 +83,7 @@ def cmd_rig(args) -> int:
         print(f"t={t:7.1f}s scans/s={rate:5.0f} rx={udp.stats.received} OW130={rig.station.memory.word('OW130')} "
               f"actual_mm=[{pos}] faults={[a.fault for a in rig.axes]} overruns={loop.stats.overruns}", flush=True)
 
-    try:
-        loop.run(args.duration, status)
-    finally:
-        udp.close()
-        easyip.close()
-    print(f"stopped after {loop.stats.scans} scans, {udp.stats.received} datagrams, "
-          f"{loop.stats.overruns} overruns (max late {loop.stats.max_late_s * 1e3:.2f} ms)", flush=True)
+    print(loop.serve(args.duration, status, (udp, easyip), lambda: udp.stats.received), flush=True)
     return 0
 
 

@@ -123,9 +123,7 @@ class VirtualRig:
         from .cueing.frame import load_layout
         if self._layout is None:
             self._layout = load_layout()
-        vals = {"stroke1_mm": strokes_mm[0], "stroke2_mm": strokes_mm[1], "stroke3_mm": strokes_mm[2],
-                "roll_mrad": pose[0], "pitch_mrad": pose[1], "heave_mm": pose[2]}
-        data = self._layout.encode({k: int(v) for k, v in vals.items() if k in self._layout.fields})
+        data = self._layout.encode_strokes(strokes_mm, pose)
         self.station.receiver.push(data)
         return data
 

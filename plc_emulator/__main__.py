@@ -84,13 +84,7 @@ def main(argv: list[str] | None = None) -> int:
               f"rejected(truncated={us.truncated} empty={us.empty}) OW130={station.memory.word('OW130')} "
               f"overruns={loop.stats.overruns}", flush=True)
 
-    try:
-        loop.run(args.duration, status)
-    finally:
-        receiver.close()
-        easyip.close()
-    print(f"stopped after {loop.stats.scans} scans, {receiver.stats.received} datagrams, "
-          f"{loop.stats.overruns} overruns", flush=True)
+    print(loop.serve(args.duration, status, (receiver, easyip), lambda: receiver.stats.received), flush=True)
     return 0
 
 

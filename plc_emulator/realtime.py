@@ -64,6 +64,17 @@ class RealtimeLoop:
                 on_second(t)
                 next_report += 1.0
 
+    def serve(self, duration_s: float, on_second, sockets, datagrams) -> str:
+        """Run (see :meth:`run`), close ``sockets`` however it ends, and return the summary line;
+        ``datagrams()`` gives the count of datagrams received."""
+        try:
+            self.run(duration_s, on_second)
+        finally:
+            for sock in sockets:
+                sock.close()
+        return (f"stopped after {self.stats.scans} scans, {datagrams()} datagrams, {self.stats.overruns} "
+                f"overruns (max late {self.stats.max_late_s * 1e3:.2f} ms)")
+
     def stop_on_signals(self) -> None:
         """Let SIGINT (Ctrl-C) and SIGTERM end the run cleanly after the current scan."""
         signal.signal(signal.SIGINT, lambda *_: self.stop())

@@ -70,6 +70,13 @@ class FrameLayout:
             out += v.to_bytes(2, self.byte_order, signed=c.signed)
         return bytes(out)
 
+    def encode_strokes(self, strokes, pose_words=(0, 0, 0)) -> bytes:
+        """The datagram for three strokes [mm] and pose words (roll mrad, pitch mrad, heave mm), as
+        far as the template has those fields; values must already be in range (see encode)."""
+        vals = {"stroke1_mm": strokes[0], "stroke2_mm": strokes[1], "stroke3_mm": strokes[2],
+                "roll_mrad": pose_words[0], "pitch_mrad": pose_words[1], "heave_mm": pose_words[2]}
+        return self.encode({k: int(v) for k, v in vals.items() if k in self.fields})
+
     def decode(self, data: bytes) -> dict[str, int]:
         """Decode datagram bytes into field values; ValueError if length or literals differ."""
         if len(data) != self.size:

@@ -70,9 +70,7 @@ class FrameSource:
     def encode(self, strokes, pose_words=(0, 0, 0)) -> bytes:
         """Datagram for strokes (3 ints) and pose words (roll mrad, pitch mrad, heave mm), range-guarded."""
         s = [int(min(STROKE_MAX, max(STROKE_MIN, v))) if np.isfinite(v) else ZERO_POINT_MM for v in strokes]
-        vals = {"stroke1_mm": s[0], "stroke2_mm": s[1], "stroke3_mm": s[2], "roll_mrad": int(pose_words[0]),
-                "pitch_mrad": int(pose_words[1]), "heave_mm": int(pose_words[2])}
-        return self.layout.encode({k: v for k, v in vals.items() if k in self.layout.fields})
+        return self.layout.encode_strokes(s, pose_words)
 
     def _ramp_frames(self, start, end, t0: float, phase: str) -> Iterator[Frame]:
         pts = np.rint(ramp_mm(start, end)).astype(int)
