@@ -66,6 +66,13 @@ def add_fault_options(p: argparse.ArgumentParser, wire: bool = True, sender: boo
     g.add_argument("--encoder-axis", type=int, default=1, choices=(1, 2, 3), help="axis whose encoder fails")
 
 
+def add_load_option(p: argparse.ArgumentParser, default: str) -> None:
+    """--load CASE: the platform's mass-property case from rig.yaml `load_cases`."""
+    p.add_argument("--load", default=default, metavar="CASE",
+                   help=f"load case from the rig YAML's load_cases (empty: no driver, as in the seed 3.2 step "
+                   f"tests; driver: with a driver, as in the 6.2/6.3 live tests; default {default})")
+
+
 def faults_from(args):
     """RunFaults from parsed fault options; ValueError names the bad option."""
     from .bench import RunFaults
@@ -113,12 +120,13 @@ def cmd_step_test(args) -> int:
     from .acceptance.step import run_step
     if not (0 <= args.from_mm <= 255 and 0 <= args.to_mm <= 255) or args.from_mm == args.to_mm:
         return _fail(f"--from {args.from_mm} / --to {args.to_mm}: two different strokes 0..255 mm are needed")
-    return _acceptance(lambda: run_step(args.axis, args.from_mm, args.to_mm, args.rig), "step", args.report)
+    return _acceptance(lambda: run_step(args.axis, args.from_mm, args.to_mm, args.rig, load=args.load),
+                       "step", args.report)
 
 
 # --- hil lap ---------------------------------------------------------------------------------
 def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None, faults=None,
-            coupling: float | None = None, duration_s: float | None = None, progress: bool = True):
+            load: str = "driver", duration_s: float | None = None, progress: bool = True):
     """Run one lap on the virtual rig in lock-step and measure it; returns (BenchRun, TestResult)."""
     from .acceptance.faults import fault_findings
     from .acceptance.lap import lap_measurements
@@ -133,14 +141,14 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
     if duration_s is not None:
         stream = head(stream, duration_s)
     source = FrameSource(stream, mode)
-    rig = VirtualRig.from_files(program or PROGRAMS[platform], rig_yaml, platform=platform, coupling=coupling)
+    rig = VirtualRig.from_files(program or PROGRAMS[platform], rig_yaml, platform=platform, load=load)
     frames = list(source)
     signals = vestibular_channels(stream, source.result)
     with ProgressBar(100, f"lap {Path(str(lap)).name} {mode}/{platform}", enabled=None if progress else False) as bar:
         run = run_lockstep(rig, frames, faults, source.layout, progress=lambda f: bar.update(int(100 * f)),
                            lap_signals=signals)
     run.metadata.update(lap=str(lap), cueing=mode, platform=platform, program=str(program or PROGRAMS[platform]),
-                        coupling_n_per_m=rig.platform.coupling_n_per_m, telemetry_counts=dict(stream.counts))
+                        load_case=rig.load.name, telemetry_counts=dict(stream.counts))
     result = lap_measurements(run, f"live lap {Path(str(lap)).name} ({mode}, {platform})", fault_findings(run, faults))
     if platform == "3dof":
         rear = {m.name: m for m in result.measurements if m.name.split(".")[0] in ("a2", "a3")}
@@ -185,7 +193,7 @@ def head(stream, seconds: float):
 def cmd_lap(args) -> int:
     """Live-lap acceptance on the virtual rig."""
     return _acceptance(lambda: run_lap(args.lap, args.cueing, args.platform, args.rig, args.program,
-                                       faults_from(args), args.coupling, args.duration), "lap", args.report)
+                                       faults_from(args), args.load, args.duration), "lap", args.report)
 
 
 def register(sub) -> None:
@@ -198,6 +206,7 @@ def register(sub) -> None:
     p.add_argument("--from", dest="from_mm", type=int, default=10, help="start stroke [mm] (default 10)")
     p.add_argument("--to", dest="to_mm", type=int, default=70, help="target stroke [mm] (default 70)")
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
+    add_load_option(p, "empty")
     p.add_argument("--report", default="build/hil/step", help="report directory (default build/hil/step)")
     p.set_defaults(func=cmd_step_test)
 
@@ -212,7 +221,7 @@ def register(sub) -> None:
     p.add_argument("--program", default=None, help="PLC program (default: appendix_c.awl for 2dof, "
                    "three_axis.awl for 3dof)")
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
-    p.add_argument("--coupling", type=float, default=None, help="rear-pair coupling [N/m] (default: rig YAML)")
+    add_load_option(p, "driver")
     p.add_argument("--duration", type=positive, default=None, help="use only the first S seconds of the lap")
     p.add_argument("--report", default="build/hil/lap", help="report directory (default build/hil/lap)")
     add_fault_options(p)

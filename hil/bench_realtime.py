@@ -18,7 +18,7 @@ import numpy as np
 from plc_emulator.config_errors import port_arg
 
 from .bench_commands import DEFAULT_CUEING, EXIT_FAIL, LAP_HELP, PROGRAMS, _fail, _print_result, \
-    _startup_failed, add_fault_options, faults_from, head, input_errors, positive, run_lap
+    _startup_failed, add_fault_options, add_load_option, faults_from, head, input_errors, positive, run_lap
 
 ZERO_POINT_MM = 70.0
 PARK_BAND_MM = 1.0 + 0.8
@@ -26,7 +26,7 @@ PARK_BAND_MM = 1.0 + 0.8
 
 # --- hil rig ---------------------------------------------------------------------------------
 def build_realtime_rig(program, rig_yaml, platform: str, bind: str, udp_port: int, easyip_port: int,
-                       coupling=None, wire_faults=None):
+                       load="driver", wire_faults=None):
     """A VirtualRig whose CFM 2 reads a real UDP socket, plus its EasyIP server."""
     from plc_emulator.net.easyip_server import EasyIpServer
     from plc_emulator.net.receive import UdpReceiver
@@ -41,7 +41,7 @@ def build_realtime_rig(program, rig_yaml, platform: str, bind: str, udp_port: in
     receiver = udp
     if wire_faults is not None and wire_faults.any:
         receiver = FaultyReceiver(udp, wire_faults, lambda: holder["rig"].t_s)
-    rig = VirtualRig(Station.from_file(program, receiver=receiver), cfg, platform, coupling)
+    rig = VirtualRig(Station.from_file(program, receiver=receiver), cfg, platform, load)
     holder["rig"] = rig
     rig.warm_up()   # compile before the first deadline, not during it
     return rig, udp, EasyIpServer(rig.station.memory, bind, easyip_port)
@@ -54,7 +54,7 @@ def cmd_rig(args) -> int:
     try:
         faults = faults_from(args)
         rig, udp, easyip = build_realtime_rig(program, args.rig, args.platform, args.bind, args.udp_port,
-                                              args.easyip_port, args.coupling, faults.wire)
+                                              args.easyip_port, args.load, faults.wire)
     except input_errors() as exc:
         return _fail(str(exc))
     from .bench import apply_rig_faults
@@ -241,7 +241,7 @@ def cmd_bench(args) -> int:
         host, udp_port = parse_target(args.plc)
         addr = check_target(host, args.allow_motion)
         mode = args.cueing or DEFAULT_CUEING[args.platform]
-        run, virtual = run_lap(args.lap, mode, args.platform, args.rig, duration_s=args.duration)
+        run, virtual = run_lap(args.lap, mode, args.platform, args.rig, load=args.load, duration_s=args.duration)
     except TargetRefused as exc:
         return _fail(str(exc))
     except StartupError as exc:
@@ -323,7 +323,7 @@ def register_realtime(sub) -> None:
     p.add_argument("--program", default=None, help="PLC program (default: by --platform)")
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
-    p.add_argument("--coupling", type=float, default=None, help="rear-pair coupling [N/m] (default: rig YAML)")
+    add_load_option(p, "driver")
     p.add_argument("--bind", default="127.0.0.1", help="address for both sockets (default 127.0.0.1)")
     p.add_argument("--udp-port", type=port_arg, default=1024, help="frame port (default 1024; 0 picks a free one)")
     p.add_argument("--easyip-port", type=port_arg, default=995, help="EasyIP port (default 995; 0 picks a free one)")
@@ -345,6 +345,7 @@ def register_realtime(sub) -> None:
     p.add_argument("--cueing", default=None, help="appendix-d, 3dof or 2dof (default by --platform)")
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML for the virtual run")
+    add_load_option(p, "driver")
     p.add_argument("--duration", type=positive, default=None, help="use only the first S seconds of the lap")
     p.add_argument("--report", default="build/hil/bench", help="report directory")
     p.set_defaults(func=cmd_bench)

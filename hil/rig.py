@@ -14,6 +14,7 @@ from .axis.cmax import Cmax
 from .axis.fhpp import S_ACK, S_MC, S_REF
 from .axis.integrator import advance
 from .platform import Platform
+from .platform_body import B_Q, LoadCase, body_params, resting_state
 from .rig_config import RigConfig, load_rig_config
 
 DEFAULT_RIG = Path(__file__).resolve().parent.parent / "fixtures" / "rig.yaml"
@@ -35,19 +36,21 @@ class RigState:
     valve_cmd: np.ndarray       # controller output [-1, 1]
     mode: np.ndarray            # 0 off, 1 position control, 2 holding force, 3 homing
     switches: np.ndarray        # cumulated position <-> holding-force switches
-    coupling_n: np.ndarray      # structure force on each piston
+    coupling_n: np.ndarray      # joint force of the platform body on each piston [N]
     status_word: np.ndarray     # SCON | SPOS << 8 last answered to the PLC
     setpoint_word: np.ndarray   # OW130 / OW134 / OW138 as the PLC wrote them (low 16 bits)
+    body: np.ndarray            # platform heave [m], roll, pitch [rad] and their rates
 
 
 class VirtualRig:
     """Station + three CMAX/VPWP/DNCI axes + platform, advanced in lock-step on simulated time."""
 
     def __init__(self, station: Station, cfg: RigConfig, platform: str = "3dof",
-                 coupling: float | None = None, limit_refusal: str = "warn"):
+                 load: str | LoadCase = "empty", limit_refusal: str = "warn"):
         self.station = station
         self.cfg = cfg
-        self.platform = Platform.from_config(cfg.platform, platform, coupling)
+        self.platform = Platform.from_config(cfg.platform, platform)
+        self.load = load if isinstance(load, LoadCase) else cfg.load_case(load)
         self.scan_s = cfg.clocks["plc_scan"]
         self.cycle_s = cfg.clocks["control_cycle"]
         n_cycles = self.scan_s / self.cycle_s
@@ -62,10 +65,12 @@ class VirtualRig:
         self.P = np.array([param_row(a, cfg.environment, cl) for a, cl in zip(cfg.axes, clamped)])
         self.S = np.zeros((3, L.N_S))
         self.C = np.zeros((3, L.N_C))
+        x0 = np.array([self.platform.hold_stroke_m if cl else 0.0 for cl in clamped])
         for i in range(3):
-            x0 = self.platform.hold_stroke_m if clamped[i] else 0.0
-            self.S[i], self.C[i] = initial_state(self.P[i], x0)
-        self.c_coupling = self.platform.coupling_damping(float(self.P[1, L.P_M]))
+            self.S[i], self.C[i] = initial_state(self.P[i], x0[i])
+        plat, g = self.platform, cfg.environment["gravity"]
+        self.BP = body_params(self.load, plat.platform_joints_m, g, plat.joint_stiffness_n_m, plat.joint_damping_n_s_m)
+        self.B = resting_state(self.load, plat.platform_joints_m, g, plat.joint_stiffness_n_m, x0)
         self.axes = [Cmax(self.P[i], self.S[i], self.C[i], cfg.axes[i], limit_refusal) for i in range(3)]
         for i, ax in enumerate(self.axes):
             station.plug(i + 1, ax)
@@ -74,13 +79,13 @@ class VirtualRig:
 
     @classmethod
     def from_files(cls, program: str | Path, rig_yaml: str | Path = DEFAULT_RIG, platform: str = "3dof",
-                   coupling: float | None = None, frame_yaml: str | Path | None = None,
+                   load: str | LoadCase = "empty", frame_yaml: str | Path | None = None,
                    limit_refusal: str = "warn", axis_overrides: dict[str, float] | None = None) -> VirtualRig:
         """Load the PLC program and rig YAML; axis_overrides replaces SI axis values on all axes."""
         cfg = load_rig_config(rig_yaml)
         if axis_overrides:
             cfg = cfg.with_axis(**axis_overrides)
-        return cls(Station.from_file(program, frame_yaml=frame_yaml), cfg, platform, coupling, limit_refusal)
+        return cls(Station.from_file(program, frame_yaml=frame_yaml), cfg, platform, load, limit_refusal)
 
     def ready(self, axes, motion_complete: bool = False) -> bool:
         """True once each of ``axes`` (1..3) is referenced and has acknowledged START (the program's
@@ -90,8 +95,7 @@ class VirtualRig:
 
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) the integrator without advancing anything."""
-        k_c, c_c, gamma = self.platform.coupling_n_per_m, self.c_coupling, self.platform.misalignment
-        advance(self.P, self.S, self.C, k_c, c_c, gamma, 0, self.substeps, self.dt_sub)
+        advance(self.P, self.S, self.C, self.B, self.BP, 0, self.substeps, self.dt_sub)
 
     # --- time ---------------------------------------------------------------------------------
     def step_scan(self, on_cycle=None) -> None:
@@ -102,13 +106,12 @@ class VirtualRig:
         for ax in self.axes:
             ax.now_s = self.t_s
         self.station.scan(self.t_s)
-        k_c, c_c, gamma = self.platform.coupling_n_per_m, self.c_coupling, self.platform.misalignment
         if on_cycle is None:
-            advance(self.P, self.S, self.C, k_c, c_c, gamma, self.cycles_per_scan, self.substeps, self.dt_sub)
+            advance(self.P, self.S, self.C, self.B, self.BP, self.cycles_per_scan, self.substeps, self.dt_sub)
             self.t_s += self.scan_s
             return
         for _ in range(self.cycles_per_scan):
-            advance(self.P, self.S, self.C, k_c, c_c, gamma, 1, self.substeps, self.dt_sub)
+            advance(self.P, self.S, self.C, self.B, self.BP, 1, self.substeps, self.dt_sub)
             self.t_s += self.cycle_s
             on_cycle(self)
 
@@ -148,4 +151,8 @@ class VirtualRig:
             self.t_s, C[:, L.C_XN], C[:, L.C_TARGET], C[:, L.C_XM], S[:, L.S_X], S[:, L.S_V],
             S[:, L.S_P1], S[:, L.S_P2], S[:, L.S_SPOOL], C[:, L.C_U], C[:, L.C_MODE].astype(int),
             C[:, L.C_SWITCHES].astype(int), S[:, L.S_FC],
-            np.array([ax.status_word for ax in self.axes]), words)
+            np.array([ax.status_word for ax in self.axes]), words, self.B.copy())
+
+    def pose(self) -> tuple[float, float, float]:
+        """The platform body's heave [m, from the lower stops], roll and pitch [rad] now."""
+        return float(self.B[B_Q]), float(self.B[B_Q + 1]), float(self.B[B_Q + 2])

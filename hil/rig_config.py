@@ -10,11 +10,14 @@ import yaml
 
 from plc_emulator.config_errors import yaml_error
 
+from .platform_body import LoadCase
+
 #: unit name in the YAML -> factor to SI
 UNIT_TO_SI = {
     "ms": 1e-3, "s": 1.0, "bar": 1e5, "K": 1.0, "m/s2": 1.0, "mm": 1e-3, "m": 1.0, "cm3": 1e-6,
     "kg": 1.0, "deg": 1.0, "N": 1.0, "N*s/m": 1.0, "N/m": 1.0, "mm/s": 1e-3, "m/s": 1.0,
     "1": 1.0, "%": 1e-2, "m3/(s*Pa)": 1.0, "1/m": 1.0, "s/m": 1.0, "s2/m": 1.0, "1/N": 1.0, "rad/s": 1.0,
+    "kg*m2": 1.0,
 }
 
 # key -> (unit, low, high) in YAML units; ranges are physical plausibility, inclusive.
@@ -50,10 +53,13 @@ AXIS = {
     "setpoint_filter_time": ("s", 0.0, 5.0), "deadband_compensation": ("%", 0.0, 20.0),
     "deadband_compensation_velocity": ("mm/s", 0.1, 1000.0),
 }
-PLATFORM_SCALAR = {"neutral_height": ("m", 0.1, 5.0), "rear_coupling_stiffness": ("N/m", 0.0, 1e9),
-                   "rear_coupling_damping_ratio": ("1", 0.0, 2.0), "hold_stroke_2dof": ("mm", 0.0, 250.0),
-                   "rear_misalignment": ("1", -0.5, 0.5)}
+PLATFORM_SCALAR = {"neutral_height": ("m", 0.1, 5.0), "joint_stiffness": ("N/m", 1e4, 1e8),
+                   "joint_damping": ("N*s/m", 0.0, 1e5), "hold_stroke_2dof": ("mm", 0.0, 250.0)}
 PLATFORM_POINTS = ("base_joints", "platform_joints")
+#: a load case: the platform's mass properties; the centre of gravity is [x, y, height] in frame B
+LOAD_SCALAR = {"mass": ("kg", 1.0, 2000.0), "inertia_roll": ("kg*m2", 0.0, 1000.0),
+               "inertia_pitch": ("kg*m2", 0.0, 1000.0)}
+LOAD_CASES_REQUIRED = ("empty", "driver")
 HOMING_METHODS = (-17, -18, 35)
 
 
@@ -71,12 +77,20 @@ class RigConfig:
     axes: list[dict[str, float]]
     platform: dict[str, object]
     sources: dict[str, str] = field(default_factory=dict)
+    load_cases: dict[str, LoadCase] = field(default_factory=dict)
+
+    def load_case(self, name: str) -> LoadCase:
+        """The named load case; RigConfigError names the file and the cases there are."""
+        if name not in self.load_cases:
+            raise RigConfigError(f"{self.path}: load_cases.{name}: no such load case "
+                                 f"(have: {', '.join(sorted(self.load_cases))})")
+        return self.load_cases[name]
 
     def with_axis(self, **overrides_si: float) -> RigConfig:
         """A copy with SI values replaced on all three axes (e.g. dead_volume=...)."""
         axes = [dict(a, **overrides_si) for a in self.axes]
         return RigConfig(self.path, dict(self.clocks), dict(self.environment), axes,
-                         dict(self.platform), dict(self.sources))
+                         dict(self.platform), dict(self.sources), dict(self.load_cases))
 
 
 def _entry(path: str, key: str, raw, spec) -> float:
@@ -126,6 +140,46 @@ def _check_axis(path: str, name: str, a: dict[str, float]) -> None:
         raise RigConfigError(f"{path}: {name}.friction_static: below friction_coulomb")
 
 
+def _finite(c) -> bool:
+    return isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c)
+
+
+def _points(path: str, key: str, raw, n: int) -> list:
+    """n [x, y, z] points in m (n = 0: one point) from a {value, unit: m, source} entry."""
+    if not isinstance(raw, dict) or raw.get("unit") != "m" or not str(raw.get("source", "")).strip():
+        raise RigConfigError(f"{path}: {key}: missing key, unit not 'm' or no source")
+    pts = raw.get("value")
+    rows = [pts] if n == 0 else pts
+    ok = (isinstance(rows, list) and len(rows) == max(n, 1)
+          and all(isinstance(p, list) and len(p) == 3 and all(_finite(c) for c in p) for p in rows))
+    if not ok:
+        what = "one [x, y, z] point" if n == 0 else f"{n} [x, y, z] points"
+        raise RigConfigError(f"{path}: {key}: expected {what} in m")
+    out = [[float(c) for c in p] for p in rows]
+    return out[0] if n == 0 else out
+
+
+def _load_cases(path: str, raw) -> dict[str, LoadCase]:
+    """The named mass-property cases; `empty` and `driver` must be there."""
+    if not isinstance(raw, dict):
+        raise RigConfigError(f"{path}: load_cases: missing section")
+    for need in LOAD_CASES_REQUIRED:
+        if need not in raw:
+            raise RigConfigError(f"{path}: load_cases.{need}: missing load case")
+    out = {}
+    for name, case in raw.items():
+        key = f"load_cases.{name}"
+        if not isinstance(case, dict):
+            raise RigConfigError(f"{path}: {key}: expected a mapping of mass, inertia_roll, inertia_pitch, cg")
+        scalars = _section(path, {key: {k: v for k, v in case.items() if k != "cg"}}, key, LOAD_SCALAR)
+        cg = _points(path, f"{key}.cg", case.get("cg"), 0)
+        if not (-2.0 <= cg[0] <= 2.0 and -2.0 <= cg[1] <= 2.0 and 0.0 <= cg[2] <= 3.0):
+            raise RigConfigError(f"{path}: {key}.cg: {cg} outside x, y in [-2, 2] m and height in [0, 3] m")
+        out[str(name)] = LoadCase(str(name), scalars["mass"], scalars["inertia_roll"],
+                                  scalars["inertia_pitch"], tuple(cg))
+    return out
+
+
 def load_rig_config(path: str | Path = "fixtures/rig.yaml") -> RigConfig:
     """Read and validate a rig YAML; raise RigConfigError naming the file and key."""
     path = str(path)
@@ -156,17 +210,8 @@ def load_rig_config(path: str | Path = "fixtures/rig.yaml") -> RigConfig:
     scalars = {k: v for k, v in plat_raw.items() if k not in PLATFORM_POINTS}
     platform: dict[str, object] = _section(path, {"platform": scalars}, "platform", PLATFORM_SCALAR)
     for key in PLATFORM_POINTS:
-        raw = plat_raw.get(key)
-        if not isinstance(raw, dict) or raw.get("unit") != "m":
-            raise RigConfigError(f"{path}: platform.{key}: missing key or unit not 'm'")
-        pts = raw.get("value")
-        ok = (isinstance(pts, list) and len(pts) == 3
-              and all(isinstance(p, list) and len(p) == 3
-                      and all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in p)
-                      for p in pts))
-        if not ok:
-            raise RigConfigError(f"{path}: platform.{key}: expected three [x, y, z] points in m")
-        platform[key] = [[float(c) for c in p] for p in pts]
+        platform[key] = _points(path, f"platform.{key}", plat_raw.get(key), 3)
+    load_cases = _load_cases(path, data.get("load_cases"))
     if clocks["control_cycle"] < clocks["physics_substep"] - 1e-15:
         raise RigConfigError(f"{path}: clocks.physics_substep: longer than control_cycle")
-    return RigConfig(path, clocks, env, axes, platform)
+    return RigConfig(path, clocks, env, axes, platform, load_cases=load_cases)

@@ -3,6 +3,11 @@
 A ``Measurement`` is a named number with units, optional inclusive limits ``low <= value <= high``
 and the ``source`` of those limits (seed table/figure, REFERENCE section or issue). Its outcome is
 PASS or FAIL; a non-finite value FAILs; an informational measurement is INFO and never fails.
+Limits are compared with a stated numerical tolerance, so that float round-off in a computed value
+(2.000000000000415 against a high of 2.0) does not decide a verdict: with
+tol(limit) = max(LIMIT_ATOL, LIMIT_RTOL * abs(limit)), a value FAILs only if
+value > high + tol(high) or value < low - tol(low) (LIMIT_RTOL = 1e-9, LIMIT_ATOL = 1e-12, in the
+measurement's units; far below any instrument resolution of the bench).
 A ``TestResult`` (alias ``Verdict``) collects measurements plus run metadata; it FAILs if any
 measurement FAILs or if nothing was measured. ``to_dict`` is the report.json schema.
 """
@@ -19,11 +24,20 @@ from typing import Any
 SCHEMA = "hil-report/1"
 PASS, FAIL, INFO = "PASS", "FAIL", "INFO"
 OUTCOMES = (PASS, FAIL, INFO)
+#: relative tolerance (1) of a limit comparison: float round-off, not a margin of the instrument
+LIMIT_RTOL = 1e-9
+#: absolute tolerance (units of the measurement) of a limit comparison; governs a limit of 0
+LIMIT_ATOL = 1e-12
+
+
+def limit_tolerance(limit: float) -> float:
+    """Tolerance (units of ``limit``) of a comparison against ``limit``: max(LIMIT_ATOL, LIMIT_RTOL*abs(limit))."""
+    return max(LIMIT_ATOL, LIMIT_RTOL * abs(limit))
 
 
 @dataclass(frozen=True)
 class Measurement:
-    """One measured value (``units``) with inclusive limits ``low``/``high`` (None = unbounded)."""
+    """One measured value (``units``), inclusive limits ``low``/``high`` (None = unbounded; ``limit_tolerance``)."""
 
     name: str
     value: float
@@ -57,15 +71,15 @@ class Measurement:
 
     @property
     def outcome(self) -> str:
-        """PASS, FAIL (outside a limit or non-finite value) or INFO (informational)."""
+        """PASS, FAIL (outside a limit by more than ``limit_tolerance``, or non-finite) or INFO."""
         if self.informational:
             return INFO
         v = self.value
         if not math.isfinite(v):
             return FAIL
-        if self.low is not None and v < self.low:
+        if self.low is not None and v < self.low - limit_tolerance(self.low):
             return FAIL
-        if self.high is not None and v > self.high:
+        if self.high is not None and v > self.high + limit_tolerance(self.high):
             return FAIL
         return PASS
 

@@ -11,10 +11,10 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
-    "TrackingStats", "tracking_error", "first_entry_time", "enter_and_stay_time",
-    "overshoot_beyond_band", "peak_overshoot", "Oscillation", "oscillation", "SustainedOscillation",
-    "sustained_oscillation", "moving_average", "derivatives", "MotionPeaks", "motion_peaks",
-    "count_switches", "bit",
+    "TrackingStats", "tracking_error", "LaggedTracking", "lagged_tracking", "first_entry_time",
+    "enter_and_stay_time", "overshoot_beyond_band", "peak_overshoot", "Oscillation", "oscillation",
+    "SustainedOscillation", "sustained_oscillation", "OscillationGrowth", "oscillation_growth",
+    "is_growing", "moving_average", "derivatives", "MotionPeaks", "motion_peaks", "count_switches", "bit",
 ]
 
 
@@ -62,6 +62,113 @@ def tracking_error(actual: object, nominal: object, mask: object | None = None) 
     ae = np.abs(e)
     return TrackingStats(float(np.sqrt(np.mean(e * e))), float(np.percentile(ae, 95.0)),
                          float(ae.max()), float(e.mean()), int(e.size))
+
+
+@dataclass(frozen=True)
+class LaggedTracking:
+    """Tracking error after removing the best constant lag: lag_s in s, errors in units of the inputs.
+
+    ``rms``, ``p95_abs``, ``max_abs`` and ``n`` are of e = actual(t) - commanded(t - lag_s);
+    ``rms_raw``, ``p95_raw``, ``max_raw`` of e = actual - commanded (no lag removed), as
+    ``tracking_error``. ``lag_at_limit`` is True when the minimum lies on ``max_lag_s`` (the true
+    lag may be longer).
+    """
+
+    lag_s: float
+    rms: float
+    p95_abs: float
+    max_abs: float
+    n: int
+    rms_raw: float
+    p95_raw: float
+    max_raw: float
+    lag_at_limit: bool
+
+
+def lagged_tracking(t: object, commanded: object, actual: object, max_lag_s: float = 1.0,
+                    mask: object | None = None) -> LaggedTracking:
+    """Tracking error of actual against commanded delayed by the best constant lag (lag in s, 0..max_lag_s).
+
+    Method: sampling is taken as uniform with the median step dt. For every integer shift
+    k = 0..K, K = min(floor(max_lag_s/dt), N//2), the mean square of actual[i] - commanded[i-k] is
+    taken over the samples i >= K where ``mask`` is True and both values are finite (the same
+    actual samples for every shift, so a start-up transient cannot favour long lags); the best k
+    minimises it. The vertex of the parabola through the mean squares at k-1, k, k+1 (RMS squared:
+    near a zero residual the RMS itself is V-shaped, its square a parabola) gives the sub-sample lag
+    (at most half a sample either way; none at either end of the search). The error figures are
+    then taken at that lag over every usable sample, with commanded linearly interpolated between
+    samples; samples whose delayed command would precede the record are not used. Only
+    non-negative lags: the actual follows the command. A periodic command with period <= max_lag_s
+    has several equally good lags: keep max_lag_s below the shortest period of the command.
+    """
+    t, c, a = _arr(t, "t"), _arr(commanded, "commanded"), _arr(actual, "actual")
+    _same(t, c)
+    _same(t, a)
+    if not max_lag_s >= 0:
+        raise ValueError(f"max_lag_s must be >= 0, got {max_lag_s}")
+    keep = np.isfinite(a)
+    if mask is not None:
+        m = np.asarray(mask, dtype=bool)
+        if m.shape != a.shape:
+            raise ValueError(f"mask has {m.size} samples but the signal has {a.size}")
+        keep &= m
+    raw = tracking_error(a, c, keep)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    if not dt > 0:
+        raise ValueError(f"time must increase, median step is {dt}")
+    kmax = min(int(math.floor(max_lag_s / dt + 1e-9)), t.size // 2)
+    mse = _shift_mse(a, c, keep, kmax)
+    if not np.isfinite(mse).any():
+        return LaggedTracking(math.nan, math.nan, math.nan, math.nan, 0, raw.rms, raw.p95_abs,
+                              raw.max_abs, False)
+    k = int(np.nanargmin(mse))
+    shift = min(k + _vertex(mse, k), max_lag_s / dt)
+    lt = tracking_error(a, _delay(c, shift), keep)
+    return LaggedTracking(shift * dt, lt.rms, lt.p95_abs, lt.max_abs, lt.n, raw.rms, raw.p95_abs,
+                          raw.max_abs, bool(k == kmax and kmax > 0))
+
+
+def _shift_mse(a: np.ndarray, c: np.ndarray, keep: np.ndarray, kmax: int) -> np.ndarray:
+    """Mean square (units squared) of a[i] - c[i-k], k = 0..kmax, over the same samples i >= kmax."""
+    n = a.size
+    ai, wa = np.where(keep, a, 0.0)[kmax:], keep[kmax:].astype(np.float64)
+    wc = np.isfinite(c).astype(np.float64)
+    c0 = np.where(wc > 0, c, 0.0)
+    dense = bool(wa.all() and wc.all())  # no gaps: skip the per-shift weights
+    mse = np.full(kmax + 1, math.nan)
+    for k in range(kmax + 1):
+        d = ai - c0[kmax - k: n - k]
+        if dense:
+            mse[k] = float(np.sum(d * d)) / d.size
+            continue
+        w = wa * wc[kmax - k: n - k]
+        cnt = w.sum()
+        if cnt > 0:
+            d *= w
+            mse[k] = float(np.sum(d * d)) / cnt
+    return mse
+
+
+def _vertex(y: np.ndarray, k: int) -> float:
+    """Offset (samples, -0.5..0.5) of the vertex of the parabola through y[k-1], y[k], y[k+1]; 0 at an end."""
+    if not 0 < k < y.size - 1 or not np.isfinite(y[k - 1: k + 2]).all():
+        return 0.0
+    den = y[k - 1] - 2.0 * y[k] + y[k + 1]
+    if not den > 0:
+        return 0.0
+    return float(np.clip(0.5 * (y[k - 1] - y[k + 1]) / den, -0.5, 0.5))
+
+
+def _delay(c: np.ndarray, shift: float) -> np.ndarray:
+    """c delayed by ``shift`` samples (>= 0), linearly interpolated; NaN where it would precede c[0]."""
+    k0 = int(math.floor(shift))
+    f = shift - k0
+    out = np.full_like(c, math.nan)
+    if f == 0.0:
+        out[k0:] = c[: c.size - k0]
+    elif k0 + 1 < c.size:
+        out[k0 + 1:] = (1.0 - f) * c[1: c.size - k0] + f * c[: c.size - k0 - 1]
+    return out
 
 
 # -- bands ----------------------------------------------------------------------------------------
@@ -242,6 +349,121 @@ def sustained_oscillation(t: object, x: object, window_s: float, threshold: floa
     return SustainedOscillation(bool(best_len and longest >= min_duration_s), float(longest), t0,
                                 float(np.nanmax(p2p)) if np.isfinite(p2p).any() else math.nan,
                                 float(freq), starts, p2p)
+
+
+@dataclass(frozen=True)
+class OscillationGrowth:
+    """Per-window detrended peak-to-peak (units of x) and its largest sustained growth (times in s).
+
+    ``window_t`` are window start times, ``window_p2p`` their peak-to-peak, ``ratio[i]`` =
+    p2p[i] / p2p[i-1] (NaN for the first window and where the previous p2p is ~0). ``growth`` is
+    the largest p2p[j] / p2p[i], i <= j in one sustained run; ``growth_t_start`` the start of
+    window i, ``growth_duration_s`` = (j - i) * window_s, ``growth_p2p_start``/``_end`` p2p[i], p2p[j].
+    """
+
+    window_s: float
+    max_drop: float
+    window_t: np.ndarray
+    window_p2p: np.ndarray
+    ratio: np.ndarray
+    max_p2p: float
+    growth: float
+    growth_t_start: float
+    growth_duration_s: float
+    growth_p2p_start: float
+    growth_p2p_end: float
+
+
+def _detrended_p2p(t: np.ndarray, x: np.ndarray) -> float:
+    """Peak-to-peak (units of x) of x minus its least-squares straight line; NaN under 3 finite samples."""
+    ok = np.isfinite(x)
+    if np.count_nonzero(ok) < 3:
+        return math.nan
+    tc, xc = t[ok] - t[ok].mean(), x[ok] - x[ok].mean()
+    den = float(tc @ tc)
+    r = xc - (float(tc @ xc) / den) * tc if den > 0 else xc
+    return float(np.ptp(r))
+
+
+def _run_starts(p2p: np.ndarray, ratio: np.ndarray, max_drop: float) -> np.ndarray:
+    """Index of the first window of each window's sustained run (-1 for a NaN window)."""
+    starts = np.full(p2p.size, -1, dtype=np.int64)
+    for j in range(p2p.size):
+        if not np.isfinite(p2p[j]):
+            continue
+        cont = j > 0 and starts[j - 1] >= 0 and ratio[j] >= 1.0 - max_drop
+        starts[j] = starts[j - 1] if cont else j
+    return starts
+
+
+def oscillation_growth(t: object, x: object, window_s: float = 1.0, max_drop: float = 0.1) -> OscillationGrowth:
+    """Peak-to-peak of x (units of x) per window of ``window_s`` (s) with only a straight line removed, and its growth.
+
+    Method: consecutive non-overlapping windows of ``window_s`` (whole windows only, as
+    ``sustained_oscillation``); in each the least-squares straight line through the finite samples
+    is subtracted and the raw peak-to-peak of the residual is taken; nothing is fitted but the line.
+    A sustained run is a stretch of consecutive windows in which no window's p2p falls by more than
+    ``max_drop`` (fraction) from the previous one (a NaN ratio ends the run); ``growth`` is the largest
+    p2p[j] / p2p[i] with i <= j in one run (1 when nothing grows). Feed it a tracking error.
+    """
+    t, x = _arr(t, "t"), _arr(x, "x")
+    _same(t, x)
+    if not window_s > 0:
+        raise ValueError(f"window_s must be > 0, got {window_s}")
+    if not 0 <= max_drop < 1:
+        raise ValueError(f"max_drop must be in [0, 1), got {max_drop}")
+    if t.size > 1 and not np.all(np.diff(t) > 0):
+        raise ValueError("time must increase")
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    n_win = max(int(np.floor((t[-1] - t[0] + dt) / window_s + 1e-9)), 1)
+    starts = t[0] + window_s * np.arange(n_win)
+    lo = np.searchsorted(t, starts, side="left")
+    hi = np.searchsorted(t, starts + window_s - 0.5 * dt, side="right")
+    p2p = np.array([_detrended_p2p(t[i:j], x[i:j]) for i, j in zip(lo, hi)])
+    max_p2p = float(np.nanmax(p2p)) if np.isfinite(p2p).any() else math.nan
+    ratio = np.full(n_win, math.nan)
+    prev = p2p[:-1]
+    ok = np.isfinite(prev) & (prev > 1e-9 * max_p2p) & (prev > 0)
+    ratio[1:][ok] = p2p[1:][ok] / prev[ok]
+    i, j, g = _best_growth(p2p, _run_starts(p2p, ratio, max_drop))
+    if i < 0:
+        return OscillationGrowth(window_s, max_drop, starts, p2p, ratio, max_p2p, math.nan, math.nan,
+                                 math.nan, math.nan, math.nan)
+    return OscillationGrowth(window_s, max_drop, starts, p2p, ratio, max_p2p, g, float(starts[i]),
+                             (j - i) * window_s, float(p2p[i]), float(p2p[j]))
+
+
+def _best_growth(p2p: np.ndarray, run0: np.ndarray) -> tuple[int, int, float]:
+    """Windows i <= j of one run with the largest p2p[j] / p2p[i] and that factor; (-1, -1, NaN) if none."""
+    best, lo = (-1, -1, math.nan), -1
+    for j in range(p2p.size):
+        if run0[j] < 0:
+            continue
+        if run0[j] == j or p2p[j] <= p2p[lo]:
+            lo = j  # the latest minimum so far in this run
+        g = p2p[j] / p2p[lo] if lo != j else 1.0
+        if best[0] < 0 or g > best[2]:
+            best = (lo, j, float(g))
+    return best
+
+
+def is_growing(og: OscillationGrowth, factor: float = 2.0, min_duration_s: float = 3.0,
+               min_p2p: float = 10.0) -> bool:
+    """True if the window p2p grows by >= ``factor`` over >= ``min_duration_s`` (s) to >= ``min_p2p`` (units of x).
+
+    That is: some windows i < j of one sustained run (see ``oscillation_growth``) with
+    (j - i) * window_s >= min_duration_s, p2p[j] >= factor * p2p[i] and p2p[j] >= min_p2p.
+    """
+    p2p = og.window_p2p
+    ratio = og.ratio
+    run0 = _run_starts(p2p, ratio, og.max_drop)
+    m = max(int(math.ceil(min_duration_s / og.window_s - 1e-9)), 1)
+    for j in range(m, p2p.size):
+        if run0[j] < 0 or j - m < run0[j] or not p2p[j] >= min_p2p:
+            continue
+        if p2p[j] >= factor * float(np.min(p2p[run0[j]: j - m + 1])):
+            return True
+    return False
 
 
 # -- derivatives ----------------------------------------------------------------------------------

@@ -6,13 +6,11 @@ and stays within 1 mm at 1.4 s, stops short by 0.78 / 0.84 / 0.81 mm, its transi
 """
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ..axis.fhpp import S_MC
-from ..axis.measure import single_axis_program
 from ..bench import FRAME_S, BenchRun, RunFaults, run_lockstep, strokes_frame
 from ..cueing.frame import FrameLayout, load_layout
 from ..rig import DEFAULT_RIG, VirtualRig
@@ -32,26 +30,28 @@ SRC_OVER = "issue 3: no overshoot past the 1 mm band after first entry"
 SRC_OSC = "issue 3: no sustained oscillation after MC (at most one encoder count either way)"
 
 
-def step_frames(layout: FrameLayout, s_from: int, s_to: int, settle_s: float, hold_s: float) -> list:
-    """Frames every 10 ms: all strokes at s_from for settle_s, then at s_to for hold_s [mm, s]."""
+def step_frames(layout: FrameLayout, s_from: int, s_to: int, settle_s: float, hold_s: float,
+                axis: int | None = None) -> list:
+    """Frames every 10 ms: strokes at s_from for settle_s, then at s_to for hold_s [mm, s].
+
+    With ``axis`` (1..3) only that axis steps; the others hold s_from.
+    """
     n1, n2 = int(round(settle_s / FRAME_S)), int(round(hold_s / FRAME_S))
-    return [strokes_frame(layout, k * FRAME_S, (s_from if k < n1 else s_to,) * 3, "step") for k in range(n1 + n2)]
+    after = tuple(s_to if axis in (None, k) else s_from for k in (1, 2, 3))
+    return [strokes_frame(layout, k * FRAME_S, (s_from,) * 3 if k < n1 else after, "step") for k in range(n1 + n2)]
 
 
 def step_rig(axis: int, rig_yaml: str | Path = DEFAULT_RIG, program: str | Path | None = None,
-             coupling: float | None = None, axis_overrides: dict | None = None) -> VirtualRig:
-    """A rig for a step on one axis alone: Appendix C for axis 1, a one-axis variant for 2 or 3.
+             load: str = "empty", axis_overrides: dict | None = None) -> VirtualRig:
+    """A rig for a step on one axis, the platform attached (seed 3.2: the axes "connected
+    together onto the vehicle simulator system", "without any simulator driver": load ``empty``).
 
-    For a rear axis alone the structure coupling is switched off (chapter 3 tested each axis on
-    its own; a passive partner dragged through the coupling is not that test).
+    Axis 1 runs the as-built Appendix C, which sets up axis 1 only: the rear legs stay unpowered
+    on their lower stops. A rear axis runs three_axis.awl: all three axes under position control,
+    the other two holding the start stroke while this one steps.
     """
-    if program is None and axis != 1:
-        with tempfile.TemporaryDirectory(prefix="hil-step-") as tmp:
-            path = Path(tmp) / f"axis{axis}.awl"
-            path.write_text(single_axis_program(THREE_AXIS.read_text(), axis))
-            return VirtualRig.from_files(path, rig_yaml, coupling=0.0 if coupling is None else coupling,
-                                         axis_overrides=axis_overrides)
-    return VirtualRig.from_files(program or APPENDIX_C, rig_yaml, coupling=coupling, axis_overrides=axis_overrides)
+    default = APPENDIX_C if axis == 1 else THREE_AXIS
+    return VirtualRig.from_files(program or default, rig_yaml, load=load, axis_overrides=axis_overrides)
 
 
 def step_measurements(run: BenchRun, axis: int, s_from: int, s_to: int, t_step: float) -> TestResult:
@@ -88,11 +88,12 @@ def step_measurements(run: BenchRun, axis: int, s_from: int, s_to: int, t_step: 
 
 def run_step(axis: int = 1, s_from: int = 10, s_to: int = 70, rig_yaml: str | Path = DEFAULT_RIG,
              program: str | Path | None = None, settle_s: float = 1.5, hold_s: float = 4.0,
-             faults: RunFaults = RunFaults(), coupling: float | None = None,
+             faults: RunFaults = RunFaults(), load: str = "empty",
              axis_overrides: dict | None = None) -> tuple[BenchRun, TestResult]:
     """Run and measure a step on one axis through frames, the PLC program and the simulated axis."""
     layout = load_layout()
-    rig = step_rig(axis, rig_yaml, program, coupling, axis_overrides)
-    run = run_lockstep(rig, step_frames(layout, s_from, s_to, settle_s, hold_s), faults, layout, settle_s=0.0)
+    rig = step_rig(axis, rig_yaml, program, load, axis_overrides)
+    frames = step_frames(layout, s_from, s_to, settle_s, hold_s, axis)
+    run = run_lockstep(rig, frames, faults, layout, settle_s=0.0)
     t_step = run.lap_start_s + settle_s
     return run, step_measurements(run, axis, s_from, s_to, t_step)

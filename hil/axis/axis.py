@@ -17,7 +17,8 @@ def param_row(a: dict[str, float], env: dict[str, float], clamped: bool = False)
     p[L.P_L] = a["stroke"]
     p[L.P_V01] = a["dead_volume"]
     p[L.P_V02] = a["dead_volume"]
-    p[L.P_M] = a["load_mass"] + a["moving_mass"]
+    # the leg's own moving mass; the load is the platform body, coupled through its joint
+    p[L.P_M] = a["moving_mass"]
     p[L.P_G] = env["gravity"] * math.sin(math.radians(a["fitting_angle"]))
     p[L.P_PATM] = env["p_atm"]
     p[L.P_PS] = env["p_atm"] + a["supply_pressure"]

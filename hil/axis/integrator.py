@@ -1,4 +1,9 @@
-"""Fixed-step deterministic integration of the three axes and the platform coupling (numba)."""
+"""Fixed-step deterministic integration of the three axes and the platform body (numba).
+
+Each physics sub-step: the joint forces between pistons and body from the present state
+(hil.platform_body: small-angle joints, stiffness and damping along the legs), then each piston
+and the body advance by semi-implicit Euler (velocity first, then position) under those forces.
+"""
 from __future__ import annotations
 
 import math
@@ -13,21 +18,45 @@ from .layout import (
     P_VSTICK, S_A, S_CMD, S_FC, S_P1, S_P2, S_SPOOL, S_STUCK, S_V, S_X,
 )
 from .valve import chamber_flows
+from ..platform_body import B_Q, B_QD, BP_C, BP_J, BP_K, BP_MGH, BP_MINV, BP_QG
 
 
 @njit(cache=True, fastmath=True)
-def physics_substep(P, S, k_c, c_c, gamma, dt):
-    """Advance all axes one physics sub-step dt [s]; rear pair (rows 1, 2) coupled by k_c, c_c.
+def joint_forces(S, B, BP):
+    """Set each piston's joint force S_FC [N]; return the body's generalised acceleration (3,)."""
+    k, c = BP[BP_K], BP[BP_C]
+    q0, q1, q2 = B[B_Q], B[B_Q + 1], B[B_Q + 2]
+    w0, w1, w2 = B[B_QD], B[B_QD + 1], B[B_QD + 2]
+    mgh = BP[BP_MGH]
+    g0, g1, g2 = BP[BP_QG], BP[BP_QG + 1] + mgh * q1, BP[BP_QG + 2] + mgh * q2
+    for i in range(S.shape[0]):
+        j0, j1, j2 = BP[BP_J + 3 * i], BP[BP_J + 3 * i + 1], BP[BP_J + 3 * i + 2]
+        d = j0 * q0 + j1 * q1 + j2 * q2
+        dd = j0 * w0 + j1 * w1 + j2 * w2
+        f = -k * (S[i, S_X] - d) - c * (S[i, S_V] - dd)
+        S[i, S_FC] = f
+        g0 -= j0 * f
+        g1 -= j1 * f
+        g2 -= j2 * f
+    m = BP_MINV
+    return (BP[m] * g0 + BP[m + 1] * g1 + BP[m + 2] * g2,
+            BP[m + 3] * g0 + BP[m + 4] * g1 + BP[m + 5] * g2,
+            BP[m + 6] * g0 + BP[m + 7] * g1 + BP[m + 8] * g2)
 
-    gamma [-] is the misalignment of the over-constrained rear joints: the strain-free stroke
-    difference x2 - x3 grows as gamma (x2 + x3) / 2 with the extension (zero on the lower stops).
-    """
+
+@njit(cache=True, fastmath=True)
+def body_step(B, acc, dt):
+    """Advance the body state one sub-step dt [s] under generalised acceleration acc."""
+    for k in range(3):
+        B[B_QD + k] += acc[k] * dt
+        B[B_Q + k] += B[B_QD + k] * dt
+
+
+@njit(cache=True, fastmath=True)
+def physics_substep(P, S, B, BP, dt):
+    """Advance all axes and the platform body one physics sub-step dt [s]."""
+    acc = joint_forces(S, B, BP)
     n = P.shape[0]
-    if n >= 3:
-        x_free = gamma * 0.5 * (S[1, S_X] + S[2, S_X])
-        f_rear = -k_c * (S[1, S_X] - S[2, S_X] - x_free) - c_c * (S[1, S_V] - S[2, S_V])
-        S[1, S_FC] = f_rear
-        S[2, S_FC] = -f_rear
     for i in range(n):
         p = P[i]
         s = S[i]
@@ -59,10 +88,11 @@ def physics_substep(P, S, k_c, c_c, gamma, dt):
         s[S_STUCK] = stuck
         s[S_A] = a
         s[S_X] = x + v_new * dt
+    body_step(B, acc, dt)
 
 
 @njit(cache=True, fastmath=True)
-def advance(P, S, C, k_c, c_c, gamma, n_cycles, n_sub, dt_sub):
+def advance(P, S, C, B, BP, n_cycles, n_sub, dt_sub):
     """Run n_cycles CMAX control cycles, each followed by n_sub physics sub-steps of dt_sub [s]."""
     n = P.shape[0]
     dt_ctrl = n_sub * dt_sub
@@ -75,11 +105,11 @@ def advance(P, S, C, k_c, c_c, gamma, n_cycles, n_sub, dt_sub):
             control_cycle(p, s, c, dt_ctrl)
             s[S_CMD] = c[C_U]
         for _k in range(n_sub):
-            physics_substep(P, S, k_c, c_c, gamma, dt_sub)
+            physics_substep(P, S, B, BP, dt_sub)
 
 
 @njit(cache=True, fastmath=True)
-def physics_only(P, S, k_c, c_c, gamma, n_sub, dt_sub):
+def physics_only(P, S, B, BP, n_sub, dt_sub):
     """Advance only the physics n_sub sub-steps (valve commands as they are); for benchmarks."""
     for _k in range(n_sub):
-        physics_substep(P, S, k_c, c_c, gamma, dt_sub)
+        physics_substep(P, S, B, BP, dt_sub)

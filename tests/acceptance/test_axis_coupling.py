@@ -1,4 +1,4 @@
-"""Rear-pair coupling (seed 6.2) and the partial 2-DOF rig (seed 6.3), through the PLC programs."""
+"""The rear pair on the platform body (seed 6.2) and the partial 2-DOF rig (seed 6.3), through the PLC."""
 from __future__ import annotations
 
 import math
@@ -6,77 +6,52 @@ import math
 import numpy as np
 import pytest
 
-from hil.axis.measure import drive, oscillation_m, single_axis_program, start_up
+from hil.acceptance.rear_pair import roll_step
+from hil.axis.measure import drive, start_up
 from hil.rig import VirtualRig
+from hil.rig_config import load_rig_config
 
 pytestmark = pytest.mark.hil
-
-TOL_M = 1e-3   # Table 3-1 position tolerance
 
 
 def _sine(t0: float, centre: int = 70, amp: int = 20, f_hz: float = 0.5):
     return lambda t: int(round(centre + amp * math.sin(2 * math.pi * f_hz * (t - t0))))
 
 
-def _rear_step(repo, coupling):
-    """Both rear axes 10 -> 70 mm together through three_axis.awl; trace and rig."""
-    rig = VirtualRig.from_files(repo / "fixtures/plc/three_axis.awl", coupling=coupling)
+def test_heave_step_of_all_three_together_is_stable(repo):
+    rig = VirtualRig.from_files(repo / "fixtures/plc/three_axis.awl", load="empty")
     start_up(rig, 10, axes=(1, 2, 3))
     drive(rig, lambda t: (10, 10, 10), 1.0, record=False)
     t0 = rig.t_s
-    tr = drive(rig, lambda t: (10, 70, 70), 5.0)
-    return tr, rig, t0
-
-
-def test_rear_pair_fights_under_default_coupling(repo):
-    tr, rig, t0 = _rear_step(repo, None)
-    faults = [rig.axes[i].fault for i in (1, 2)]
+    tr = drive(rig, lambda t: (70, 70, 70), 5.0)
+    assert [a.fault for a in rig.axes] == [None, None, None]
     late = tr.t_s >= t0 + 2.5
-    err = np.abs(tr.actual_m[late, 1:] - 0.070).max()
-    # seed 6.2: the rear loops fail when moving together -> timeout fault or error > tolerance
-    assert "position_timeout" in faults or err > TOL_M, (faults, err)
+    assert np.abs(tr.actual_m[late] - 0.070).max() <= 1e-3          # Table 3-1 tolerance
+    assert np.ptp(tr.actual_m[tr.t_s >= t0 + 4.0], axis=0).max() <= 2e-5   # standing still
 
 
-def test_rear_pair_without_coupling_is_stable(repo):
-    tr, rig, t0 = _rear_step(repo, 0.0)
-    assert [rig.axes[i].fault for i in (1, 2)] == [None, None]
-    late = tr.t_s >= t0 + 2.5
-    assert np.abs(tr.actual_m[late, 1:] - 0.070).max() <= TOL_M
-    for axis in (2, 3):
-        assert oscillation_m(tr, axis, t0 + 2.5) <= 2e-5
+def test_empty_rig_antiphase_roll_step_decays(repo):
+    cfg = load_rig_config(repo / "fixtures/rig.yaml")
+    r = roll_step(cfg, cfg.load_case("empty"))
+    assert r.faults == (None, None, None)
+    assert r.window_p2p_mm[-3:].max() <= 0.5 and r.growth < 0.2, r
 
 
-def test_rear_sine_together_coupled_vs_uncoupled(repo):
-    out = {}
-    for k in (None, 0.0):
-        rig = VirtualRig.from_files(repo / "fixtures/plc/three_axis.awl", coupling=k)
-        start_up(rig, 70, axes=(1, 2, 3))
-        drive(rig, lambda t: (70, 70, 70), 1.0, record=False)
-        s = _sine(rig.t_s)
-        tr = drive(rig, lambda t, s=s: (70, s(t), s(t)), 6.0)
-        late = tr.t_s >= tr.t_s[0] + 2.0
-        out[k] = np.abs(tr.actual_m[late, 1:] - tr.nominal_m[late, 1:]).max()
-    assert out[0.0] <= 2e-3, out
-    assert out[None] >= 2.0 * out[0.0], out
-
-
-@pytest.mark.parametrize("axis", [2, 3])
-def test_each_rear_axis_alone_is_stable(repo, tmp_path, axis):
-    # chapter-3 bench condition: one axis under control, the structure coupling out of play
-    prog = tmp_path / "alone.awl"
-    prog.write_text(single_axis_program((repo / "fixtures/plc/three_axis.awl").read_text(), axis))
-    rig = VirtualRig.from_files(prog, coupling=0.0)
-    start_up(rig, 10, axes=(axis,))
-    drive(rig, lambda t: (10, 10, 10), 1.0, record=False)
-    t0 = rig.t_s
-    tr = drive(rig, lambda t: (10, 70, 70), 4.0)
-    assert rig.axes[axis - 1].fault is None
-    assert abs(tr.actual_m[-1, axis - 1] - 0.070) <= TOL_M
-    assert oscillation_m(tr, axis, t0 + 2.5) <= 2e-5
+def test_antiphase_mode_loses_its_damping_as_roll_inertia_grows(repo):
+    """The 6.2 mechanism from physics: a decentralised loop tuned on one leg meets the roll inertia
+    through the 0.30 m rear track. With the velocity gain of the point-mass calibration (2.5 s/m) the
+    empty rig's antiphase error decays at 4 kg m^2 and grows past 10 mm at 16 kg m^2."""
+    cfg = load_rig_config(repo / "fixtures/rig.yaml").with_axis(gain_velocity=2.5)
+    empty = cfg.load_case("empty")
+    low = roll_step(cfg, empty.with_roll_inertia(4.0))
+    high = roll_step(cfg, empty.with_roll_inertia(16.0))
+    assert low.growth < 0.2, low
+    assert high.growth >= 2.0 and high.window_p2p_mm.max() >= 10.0, high
+    assert high.front_max_mm <= 2.0       # the front leg stays fine while the rear pair oscillates
 
 
 def test_partial_2dof_front_sine_tracks(repo):
-    rig = VirtualRig.from_files(repo / "fixtures/plc/appendix_c.awl", platform="2dof")
+    rig = VirtualRig.from_files(repo / "fixtures/plc/appendix_c.awl", platform="2dof", load="empty")
     start_up(rig, 70)
     drive(rig, lambda t: (70, 70, 70), 1.5, record=False)
     s = _sine(rig.t_s)

@@ -59,15 +59,6 @@ def test_dr2_lap_3dof_shows_rear_pair_instability(dr2_npz, report_dir):
     assert any("rear-pair instability" in f for f in result.metadata["findings"])
 
 
-def test_3dof_without_coupling_is_stable_on_the_synthetic_lap(report_dir):
-    run, result = run_lap("synthetic", None, "3dof", DEFAULT_RIG, coupling=0.0, duration_s=40.0, progress=False)
-    _save(result, run, report_dir, "lap-synthetic-3dof-uncoupled")
-    for k in (2, 3):
-        assert _value(result, f"a{k}.rear_tracking_rms_mm").outcome == "PASS"
-        assert _value(result, f"a{k}.fault_events").value == 0
-    assert not any("rear-pair instability" in f for f in result.metadata["findings"])
-
-
 def test_lockstep_is_repeatable_bit_for_bit():
     f = RunFaults(WireFaults(loss=0.05, jitter_s=0.003, seed=3))
     a, _ = run_lap("synthetic", None, "2dof", DEFAULT_RIG, faults=f, duration_s=8.0, progress=False)

@@ -20,17 +20,17 @@ def test_bench_physics_alone(repo):
     rig = VirtualRig.from_files(repo / "fixtures/plc/appendix_c.awl")
     P, S = rig.P, rig.S
     S[:, L.S_CMD] = np.array([0.2, -0.2, 0.1])      # valves open: the pistons move
-    physics_only(P, S, 1e6, 10.0, 0.06, 10, 1e-4)   # compile
+    physics_only(P, S, rig.B, rig.BP, 10, 1e-4)   # compile
     n = 100_000                                      # 10 s at 0.1 ms
     t0 = time.perf_counter()
-    physics_only(P, S, 1e6, 10.0, 0.06, n, 1e-4)
+    physics_only(P, S, rig.B, rig.BP, n, 1e-4)
     wall = time.perf_counter() - t0
     print(f"\nphysics alone, 3 axes, dt 0.1 ms: real-time factor {_rtf(n * 1e-4, wall):.0f}x (target >= 200x)")
     C = rig.C
     C[:, L.C_MODE] = L.MODE_POSITION
-    advance(P, S, C, 1e6, 10.0, 0.06, 1, 10, 1e-4)  # compile
+    advance(P, S, C, rig.B, rig.BP, 1, 10, 1e-4)  # compile
     t0 = time.perf_counter()
-    advance(P, S, C, 1e6, 10.0, 0.06, 10_000, 10, 1e-4)
+    advance(P, S, C, rig.B, rig.BP, 10_000, 10, 1e-4)
     wall = time.perf_counter() - t0
     print(f"physics + CMAX control law, 1 ms cycle: real-time factor {_rtf(10.0, wall):.0f}x")
 

@@ -9,6 +9,7 @@ from hil.axis import layout as L
 from hil.axis.axis import initial_state, param_row
 from hil.axis.cmax import Cmax
 from hil.axis.integrator import advance
+from hil.platform_body import point_load
 from hil.rig_config import load_rig_config
 
 ENABLE_ONLY = F.bits(F.ENABLE)
@@ -25,13 +26,17 @@ class Bench:
         s, c = initial_state(self.P[0])
         self.S, self.C = s[None, :].copy(), c[None, :].copy()
         self.cmax = Cmax(self.P[0], self.S[0], self.C[0], a)
+        # the Table 3-1 load (25 kg) on the piston, as on a test stand
+        plat = cfg.platform
+        self.BP, self.B = point_load(a["load_mass"], cfg.environment["gravity"], plat["joint_stiffness"],
+                                     plat["joint_damping"])
         self.t = 0.0
 
     def cycle(self, ccon=0, cpos=0, cdir=0, speed=0, setpoint=0, n=1):
         for _ in range(n):
             self.cmax.now_s = self.t
             inp = self.cmax.bus_cycle(F.pack_outputs(ccon, cpos >> 8 if cpos > 255 else cpos, cdir, speed, setpoint))
-            advance(self.P, self.S, self.C, 0.0, 0.0, 0.0, 2, 10, 1e-4)
+            advance(self.P, self.S, self.C, self.B, self.BP, 2, 10, 1e-4)
             self.t += 2e-3
         return inp
 

@@ -44,12 +44,29 @@ def test_out_of_range(tmp_path, repo):
 
 
 def test_missing_source(tmp_path, repo):
-    p = _write(tmp_path, repo, lambda d: d["platform"]["rear_coupling_stiffness"].pop("source"))
-    with pytest.raises(RigConfigError, match=r"platform\.rear_coupling_stiffness: missing source"):
+    p = _write(tmp_path, repo, lambda d: d["platform"]["joint_stiffness"].pop("source"))
+    with pytest.raises(RigConfigError, match=r"platform\.joint_stiffness: missing source"):
         load_rig_config(p)
 
 
 def test_per_axis_override_validated(tmp_path, repo):
     p = _write(tmp_path, repo, lambda d: d["per_axis"][2].update(bogus={"value": 1, "unit": "N", "source": "x"}))
     with pytest.raises(RigConfigError, match=r"per_axis\.2\.bogus: unknown key"):
+        load_rig_config(p)
+
+
+def test_load_cases_are_read_and_checked(tmp_path, repo):
+    cfg = load_rig_config(repo / "fixtures/rig.yaml")
+    assert {"empty", "driver"} <= set(cfg.load_cases)
+    assert cfg.load_case("driver").mass_kg > cfg.load_case("empty").mass_kg
+    with pytest.raises(RigConfigError, match=r"load_cases\.nobody: no such load case"):
+        cfg.load_case("nobody")
+    p = _write(tmp_path, repo, lambda d: d["load_cases"].pop("driver"))
+    with pytest.raises(RigConfigError, match=r"load_cases\.driver: missing load case"):
+        load_rig_config(p)
+    p = _write(tmp_path, repo, lambda d: d["load_cases"]["empty"]["cg"].update(value=[0.0, 0.0]))
+    with pytest.raises(RigConfigError, match=r"load_cases\.empty\.cg: expected one \[x, y, z\] point"):
+        load_rig_config(p)
+    p = _write(tmp_path, repo, lambda d: d["load_cases"]["empty"]["mass"].update(value=-3))
+    with pytest.raises(RigConfigError, match=r"load_cases\.empty\.mass: -3 kg outside"):
         load_rig_config(p)

@@ -98,3 +98,37 @@ def test_seed_limits_and_table_5_1_helper():
     # seed Fig 3-9: final error -0.78 mm is within the Table 3-1 tolerance
     assert SEED_LIMITS["final_error_mm"].measure("a1.final_error_mm", 69.21 - 69.99).outcome == PASS
     assert SEED_LIMITS["stroke_mm"].measure("s", 9.99).outcome == FAIL
+
+
+# -- limits compared within LIMIT_RTOL / LIMIT_ATOL -----------------------------------------------
+# 2.000000000000415 is 2.0 plus float round-off (about 930 ulp of 2.0, far below LIMIT_RTOL * 2 =
+# 2e-9); 2.0000001 is 1e-7 over, 50 times the tolerance: a real excess.
+@pytest.mark.parametrize(
+    ("value", "low", "high", "outcome"),
+    [
+        (2.000000000000415, None, 2.0, PASS), (2.0000001, None, 2.0, FAIL),
+        (2.0 + 1.9e-9, None, 2.0, PASS), (2.0 + 2.1e-9, None, 2.0, FAIL),  # tol = 1e-9 * 2.0
+        (-2.000000000000415, -2.0, None, PASS), (-2.0000001, -2.0, None, FAIL),
+        # negative limits: the tolerance is relative to abs(limit), on the outside of the band
+        (-1.0 + 5e-10, None, -1.0, PASS), (-0.9999999, None, -1.0, FAIL),
+        (-3.0 - 2.9e-9, -3.0, -1.0, PASS), (-3.0 - 3.1e-9, -3.0, -1.0, FAIL),
+        # a zero limit has no relative scale: LIMIT_ATOL = 1e-12 decides
+        (5e-13, None, 0.0, PASS), (2e-12, None, 0.0, FAIL), (-5e-13, 0.0, None, PASS), (-2e-12, 0.0, None, FAIL),
+        # a small limit uses the larger of the two: 1e-9 * 1e-6 = 1e-15 < LIMIT_ATOL
+        (1e-6 + 9e-13, None, 1e-6, PASS), (1e-6 + 1.1e-12, None, 1e-6, FAIL),
+    ],
+)
+def test_limits_within_numerical_tolerance(value, low, high, outcome):
+    assert Measurement("m", value, "m/s^2", low, high, SRC).outcome == outcome
+
+
+def test_limit_tolerance_constants():
+    from hil.acceptance.measurement import LIMIT_ATOL, LIMIT_RTOL, limit_tolerance
+
+    assert (LIMIT_RTOL, LIMIT_ATOL) == (1e-9, 1e-12)
+    assert limit_tolerance(2.0) == 2e-9 and limit_tolerance(-130.0) == pytest.approx(1.3e-7, rel=1e-12)
+    assert limit_tolerance(0.0) == 1e-12
+    # the Table 5-1 acceleration limit: 2.000000000000415 m/s^2 (a computed peak) passes
+    from hil.acceptance import SEED_LIMITS
+
+    assert SEED_LIMITS["acceleration_peak_m_s2"].measure("a", 2.000000000000415).outcome == PASS
