@@ -150,18 +150,12 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
     run.metadata.update(lap=str(lap), cueing=mode, platform=platform, program=str(program or PROGRAMS[platform]),
                         load_case=rig.load.name, telemetry_counts=dict(stream.counts))
     result = lap_measurements(run, f"live lap {Path(str(lap)).name} ({mode}, {platform})", fault_findings(run, faults))
-    if platform == "3dof":
-        rear = {m.name: m for m in result.measurements if m.name.split(".")[0] in ("a2", "a3")}
-        bad = [m for m in rear.values() if m.outcome == "FAIL" and
-               (m.name.endswith("rear_tracking_rms_mm") or m.name.endswith("fault_events"))]
-        if bad:
+    if platform == "3dof" and "rear.antiphase_growing" in {m.name for m in result.measurements}:
+        if result["rear.antiphase_growing"].value:
             result.metadata["findings"].append(
-                "rear-pair instability (seed 6.2): with independent CMAX loops on actuators 2 and 3 the "
-                "over-constrained platform makes them fight: "
-                + "; ".join(f"{k} tracking RMS {rear[k + '.rear_tracking_rms_mm'].value:.2f} mm, "
-                            f"oscillation {rear[k + '.rear_oscillation_p2p_mm'].value:.2f} mm p-p at "
-                            f"{rear[k + '.rear_oscillation_freq_hz'].value:.2f} Hz, "
-                            f"{int(rear[k + '.fault_events'].value)} fault(s)" for k in ("a2", "a3")))
+                f"rear-pair instability (seed 6.2): the antiphase tracking error of actuators 2 and 3 grows by "
+                f"{result['rear.antiphase_growth'].value:.1f}x to {result['rear.antiphase_p2p_max_mm'].value:.1f} mm "
+                "peak-to-peak in 1 s windows")
     return run, result
 
 

@@ -1,11 +1,12 @@
 """Live-lap acceptance: the measurements of one lock-step lap run, with limits and their sources.
 
-Checks, per driven actuator: tracking error of actual against the CMAX nominal profile (RMS,
-p95, max); Table 5-1 on commanded and actual motion; software end positions never crossed and
+Checks, per driven actuator: tracking of actual against the stroke the frame commanded (the
+plugin's nominal, seed 6.3: best constant lag, then RMS / p95 / max), reported first; tracking
+error against the CMAX's internal nominal profile (RMS, p95, max, judged); Table 5-1 on
+commanded and actual motion; software end positions never crossed and
 end stops never hit; faults. For the run: frames sent, received, lost and refused by the PLC
-window, and that the counts add up. For the rear pair, when both are driven: sustained
-oscillation of the tracking error, position/holding-force mode switching and timeout faults,
-which together are the seed's 6.2 finding.
+window, and that the counts add up. For the rear pair, when both are driven: growth of the
+antiphase tracking error in 1 s windows (raw, detrended peak-to-peak), the seed's 6.2 finding.
 """
 from __future__ import annotations
 
@@ -18,8 +19,8 @@ from .measurement import SEED_LIMITS, Measurement, TestResult
 
 P95_LIMIT_MM = 2.0
 SRC_P95 = "issue 4: 2-DOF DR2 lap PASSes with p95 tracking error under 2 mm"
-SRC_OSC = ("issue 3 / seed 6.2: rear pair unstable = tracking error beyond the 1 mm tolerance "
-           "(Table 3-1) or a timeout fault")
+SRC_OSC = ("seed 6.2 / issue 8: rear pair unstable = the 1 s peak-to-peak of its antiphase error at least "
+           "doubles over 3 s or more and reaches 10 mm")
 SRC_COUNTS = "issue 4: frames sent = received + lost"
 SRC_STOPS = "seed 3.1: DNCI 250 mm stroke; end stops must never be hit"
 SRC_FAULT = "REFERENCE 3: a CMAX fault (e.g. the 2000 ms position-control timeout) stops the axis"
@@ -27,8 +28,11 @@ SRC_FAULT = "REFERENCE 3: a CMAX fault (e.g. the 2000 ms position-control timeou
 #: 0.01 mm encoder count differentiated twice is noise, not motion; 50 ms keeps 0..3 Hz motion)
 SMOOTH_S = 0.05
 STROKE_REF_M = 0.070      # the reference zero point (seed 6.2, Fig 6-14)
-OSC_WINDOW_S = 2.0
-OSC_MIN_S = 4.0
+OSC_WINDOW_S = 1.0
+GROWTH_FACTOR, GROWTH_MIN_S, GROWTH_MIN_MM = 2.0, 3.0, 10.0
+#: the frame's stroke is the plugin's nominal (seed 6.3); lag searched up to 1 s
+CMD_MAX_LAG_S = 1.0
+LAG_GOAL_S = 0.15
 
 
 def _rising(bits: np.ndarray) -> int:
@@ -61,6 +65,16 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         actual, nominal = rec[f"{a}.actual_mm"], rec[f"{a}.nominal_mm"]
         spos = rec[f"{a}.spos"].astype(np.int64)
         live = sel & ((spos >> (S_ACK - 8)) & 1).astype(bool)
+        lag = signals.lagged_tracking(t, rec[f"{a}.stroke_cmd_mm"], actual, CMD_MAX_LAG_S, live)
+        res.measure(f"{a}.cmd_lag_s", lag.lag_s, "s", informational=True,
+                    description=f"best constant lag of actual behind the frame's stroke (goal <= {LAG_GOAL_S} s)")
+        res.measure(f"{a}.cmd_tracking_rms_mm", lag.rms, "mm", informational=True,
+                    description="actual - commanded stroke after removing the lag")
+        res.measure(f"{a}.cmd_tracking_p95_mm", lag.p95_abs, "mm", informational=True,
+                    description=f"after removing the lag (goal <= {P95_LIMIT_MM} mm)")
+        res.measure(f"{a}.cmd_tracking_max_mm", lag.max_abs, "mm", informational=True)
+        res.measure(f"{a}.cmd_tracking_p95_raw_mm", lag.p95_raw, "mm", informational=True,
+                    description="actual - commanded stroke, no lag removed")
         tr = signals.tracking_error(actual, nominal, live)
         res.measure(f"{a}.tracking_rms_mm", tr.rms, "mm", informational=True)
         res.measure(f"{a}.tracking_p95_mm", tr.p95_abs, "mm", None, P95_LIMIT_MM, SRC_P95)
@@ -88,15 +102,15 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         res.measure(f"{a}.mode_switches", float(np.ptp(rec[f"{a}.switches"][sel])), "1", informational=True)
     rear = [k for k in (2, 3) if k in run.driven_axes]
     if len(rear) == 2:
-        for k in rear:
-            a = f"a{k}"
-            e = rec[f"{a}.actual_mm"][sel] - rec[f"{a}.nominal_mm"][sel]
-            # A lap's own motion (refused frames, standstill switching) makes short tracking-error
-            # excursions even on stable axes, so the fight is judged on the RMS of the tracking
-            # error (stable rear axes stay near 0.6 mm on the laps here) and on timeout faults.
-            res.measure(f"{a}.rear_tracking_rms_mm", float(np.sqrt(np.mean(e ** 2))), "mm", None, 1.0, SRC_OSC)
-            osc = signals.sustained_oscillation(t[sel], e, OSC_WINDOW_S, 1.0, OSC_MIN_S)
-            res.measure(f"{a}.rear_oscillation_p2p_mm", osc.max_peak_to_peak, "mm", informational=True)
-            res.measure(f"{a}.rear_oscillation_freq_hz", osc.freq_hz, "Hz", informational=True)
-            res.measure(f"{a}.rear_oscillation_sustained_s", osc.longest_s, "s", informational=True)
+        e2 = rec["a2.actual_mm"][sel] - rec["a2.nominal_mm"][sel]
+        e3 = rec["a3.actual_mm"][sel] - rec["a3.nominal_mm"][sel]
+        for k, e in ((2, e2), (3, e3)):
+            res.measure(f"a{k}.rear_tracking_rms_mm", float(np.sqrt(np.mean(e ** 2))), "mm", informational=True)
+        og = signals.oscillation_growth(t[sel], 0.5 * (e2 - e3), OSC_WINDOW_S)
+        res.measure("rear.antiphase_p2p_max_mm", og.max_p2p, "mm", informational=True,
+                    description="raw detrended peak-to-peak of (e2 - e3) / 2 per 1 s window")
+        res.measure("rear.antiphase_growth", og.growth, "1", informational=True,
+                    description=f"largest sustained growth factor of the window p2p, over {og.growth_duration_s:g} s")
+        growing = signals.is_growing(og, GROWTH_FACTOR, GROWTH_MIN_S, GROWTH_MIN_MM)
+        res.measure("rear.antiphase_growing", float(growing), "1", 0, 0, SRC_OSC)
     return res

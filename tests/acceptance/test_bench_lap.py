@@ -44,6 +44,9 @@ def test_dr2_lap_2dof_passes(dr2_npz, report_dir):
     _save(result, run, report_dir, "lap-dr2-2dof")
     assert result.outcome == "PASS", [(m.name, m.value) for m in result.measurements if m.outcome == "FAIL"]
     assert _value(result, "a1.tracking_p95_mm").value < P95_LIMIT_MM   # issue 4: p95 under 2 mm
+    # against the frame's stroke (seed 6.3's nominal) the report carries the lag and the after-lag figures
+    assert 0.0 < _value(result, "a1.cmd_lag_s").value <= 1.0
+    assert _value(result, "a1.cmd_tracking_p95_mm").value < _value(result, "a1.cmd_tracking_p95_raw_mm").value
     assert run.recording.t[-1] - run.lap_start_s > 195.0                # the whole 199.6 s stage ran
 
 
@@ -51,10 +54,10 @@ def test_dr2_lap_3dof_shows_rear_pair_instability(dr2_npz, report_dir):
     run, result = run_lap(str(dr2_npz), None, "3dof", DEFAULT_RIG, progress=False)
     _save(result, run, report_dir, "lap-dr2-3dof")
     assert run.recording.t[-1] - run.lap_start_s > 195.0, "the run completes, it does not hang"
-    rms = [_value(result, f"a{k}.rear_tracking_rms_mm") for k in (2, 3)]
-    faults = [_value(result, f"a{k}.fault_events") for k in (2, 3)]
-    # seed 6.2: the rear actuators are unstable together: beyond the 1 mm tolerance or a timeout fault
-    assert any(m.outcome == "FAIL" for m in rms + faults), [(m.name, m.value) for m in rms + faults]
+    # seed 6.2, with a driver aboard (load case `driver`): the rear pair's antiphase error grows
+    growing = _value(result, "rear.antiphase_growing")
+    assert growing.outcome == "FAIL", [(m.name, m.value) for m in result.measurements if m.name.startswith("rear.")]
+    assert _value(result, "rear.antiphase_p2p_max_mm").value >= 10.0
     assert result.outcome == "FAIL"
     assert any("rear-pair instability" in f for f in result.metadata["findings"])
 
