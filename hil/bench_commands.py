@@ -152,10 +152,14 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
     result = lap_measurements(run, f"live lap {Path(str(lap)).name} ({mode}, {platform})", fault_findings(run, faults))
     if platform == "3dof" and "rear.antiphase_growing" in {m.name for m in result.measurements}:
         if result["rear.antiphase_growing"].value:
+            v = {m.name[5:]: m.value for m in result.measurements if m.name.startswith("rear.")}
+            t0 = v["antiphase_growth_start_s"]
             result.metadata["findings"].append(
-                f"rear-pair instability (seed 6.2): the antiphase tracking error of actuators 2 and 3 grows by "
-                f"{result['rear.antiphase_growth'].value:.1f}x to {result['rear.antiphase_p2p_max_mm'].value:.1f} mm "
-                "peak-to-peak in 1 s windows")
+                f"rear-pair instability (seed 6.2): the antiphase tracking error (e2 - e3)/2 of actuators 2 and 3 "
+                f"grows from {v['antiphase_growth_from_mm']:.1f} mm peak-to-peak at {t0:.0f} s (lap time) to "
+                f"{v['antiphase_growth_to_mm']:.1f} mm at {t0 + v['antiphase_growth_duration_s']:.0f} s "
+                f"(x{v['antiphase_growth']:.0f} in 1 s windows); largest {v['antiphase_p2p_max_mm']:.1f} mm, "
+                f"dominant frequency {v['antiphase_freq_hz']:.2f} Hz")
     return run, result
 
 

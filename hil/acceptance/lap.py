@@ -16,6 +16,7 @@ from ..axis.fhpp import S_ACK, S_FAULT
 from ..bench import FRAME_S, BenchRun
 from . import signals
 from .measurement import SEED_LIMITS, Measurement, TestResult
+from .rear_pair import antiphase_growth, is_unstable
 
 P95_LIMIT_MM = 2.0
 SRC_P95 = "issue 4: 2-DOF DR2 lap PASSes with p95 tracking error under 2 mm"
@@ -28,8 +29,6 @@ SRC_FAULT = "REFERENCE 3: a CMAX fault (e.g. the 2000 ms position-control timeou
 #: 0.01 mm encoder count differentiated twice is noise, not motion; 50 ms keeps 0..3 Hz motion)
 SMOOTH_S = 0.05
 STROKE_REF_M = 0.070      # the reference zero point (seed 6.2, Fig 6-14)
-OSC_WINDOW_S = 1.0
-GROWTH_FACTOR, GROWTH_MIN_S, GROWTH_MIN_MM = 2.0, 3.0, 10.0
 #: the frame's stroke is the plugin's nominal (seed 6.3); lag searched up to 1 s
 CMD_MAX_LAG_S = 1.0
 LAG_GOAL_S = 0.15
@@ -106,11 +105,17 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         e3 = rec["a3.actual_mm"][sel] - rec["a3.nominal_mm"][sel]
         for k, e in ((2, e2), (3, e3)):
             res.measure(f"a{k}.rear_tracking_rms_mm", float(np.sqrt(np.mean(e ** 2))), "mm", informational=True)
-        og = signals.oscillation_growth(t[sel], 0.5 * (e2 - e3), OSC_WINDOW_S)
+        og = antiphase_growth(t[sel], e2, e3)
         res.measure("rear.antiphase_p2p_max_mm", og.max_p2p, "mm", informational=True,
                     description="raw detrended peak-to-peak of (e2 - e3) / 2 per 1 s window")
         res.measure("rear.antiphase_growth", og.growth, "1", informational=True,
                     description=f"largest sustained growth factor of the window p2p, over {og.growth_duration_s:g} s")
-        growing = signals.is_growing(og, GROWTH_FACTOR, GROWTH_MIN_S, GROWTH_MIN_MM)
-        res.measure("rear.antiphase_growing", float(growing), "1", 0, 0, SRC_OSC)
+        res.measure("rear.antiphase_growth_from_mm", og.growth_p2p_start, "mm", informational=True)
+        res.measure("rear.antiphase_growth_to_mm", og.growth_p2p_end, "mm", informational=True)
+        res.measure("rear.antiphase_growth_start_s", og.growth_t_start - run.lap_start_s, "s", informational=True,
+                    description="lap time of the first window of the growth episode")
+        res.measure("rear.antiphase_growth_duration_s", og.growth_duration_s, "s", informational=True)
+        res.measure("rear.antiphase_freq_hz", signals.oscillation(t[sel], 0.5 * (e2 - e3)).freq_hz, "Hz",
+                    informational=True, description="dominant frequency of the antiphase error over the lap")
+        res.measure("rear.antiphase_growing", float(is_unstable(og)), "1", 0, 0, SRC_OSC)
     return res

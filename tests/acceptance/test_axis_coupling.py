@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from hil.acceptance.rear_pair import roll_step
+from hil.acceptance.rear_pair import rear_motion
 from hil.axis.measure import drive, start_up
 from hil.rig import VirtualRig
 from hil.rig_config import load_rig_config
@@ -32,22 +32,32 @@ def test_heave_step_of_all_three_together_is_stable(repo):
 
 def test_empty_rig_antiphase_roll_step_decays(repo):
     cfg = load_rig_config(repo / "fixtures/rig.yaml")
-    r = roll_step(cfg, cfg.load_case("empty"))
+    r = rear_motion(cfg, cfg.load_case("empty"), motion="step", seconds=8.0)
     assert r.faults == (None, None, None)
-    assert r.window_p2p_mm[-3:].max() <= 0.5 and r.growth < 0.2, r
+    assert r.growth.window_p2p[-3:].max() <= 0.5 and not r.growing, r.growth.window_p2p
 
 
-def test_antiphase_mode_loses_its_damping_as_roll_inertia_grows(repo):
-    """The 6.2 mechanism from physics: a decentralised loop tuned on one leg meets the roll inertia
-    through the 0.30 m rear track. With the velocity gain of the point-mass calibration (2.5 s/m) the
-    empty rig's antiphase error decays at 4 kg m^2 and grows past 10 mm at 16 kg m^2."""
-    cfg = load_rig_config(repo / "fixtures/rig.yaml").with_axis(gain_velocity=2.5)
-    empty = cfg.load_case("empty")
-    low = roll_step(cfg, empty.with_roll_inertia(4.0))
-    high = roll_step(cfg, empty.with_roll_inertia(16.0))
-    assert low.growth < 0.2, low
-    assert high.growth >= 2.0 and high.window_p2p_mm.max() >= 10.0, high
-    assert high.front_max_mm <= 2.0       # the front leg stays fine while the rear pair oscillates
+def test_with_a_driver_the_antiphase_mode_is_unstable(repo):
+    """Seed 6.2 from physics, with the unchanged decentralised CMAX law: friction off (it only
+    quenches small amplitudes at rest), a 1 mm antiphase nudge of the rear pair grows with a driver
+    aboard, past 10 mm within seconds, and dies out on the empty rig; the front leg stays fine."""
+    cfg = load_rig_config(repo / "fixtures/rig.yaml")
+    driver = rear_motion(cfg, cfg.load_case("driver"), amplitude_mm=1, friction=False)
+    empty = rear_motion(cfg, cfg.load_case("empty"), amplitude_mm=1, friction=False)
+    assert driver.growing and driver.rate_per_s > 0.3, driver.growth.window_p2p
+    assert empty.rate_per_s < 0.0 and empty.growth.max_p2p < 1.0, empty.growth.window_p2p
+    assert driver.front_max_mm <= 2.0
+
+
+def test_with_a_driver_the_antiphase_error_grows_while_the_pair_slides(repo):
+    """+-10 mm antiphase roll at 0.25 Hz with friction: the driver's antiphase error at least doubles
+    and ends up more than twice the empty rig's, which stays at its tracking level."""
+    cfg = load_rig_config(repo / "fixtures/rig.yaml")
+    driver = rear_motion(cfg, cfg.load_case("driver"))
+    empty = rear_motion(cfg, cfg.load_case("empty"))
+    assert driver.growth.max_p2p >= 2.0 * driver.growth.window_p2p[0], driver.growth.window_p2p
+    assert driver.growth.max_p2p >= 2.0 * empty.growth.max_p2p, (driver.growth.window_p2p, empty.growth.window_p2p)
+    assert driver.front_max_mm <= 2.0 and driver.faults == (None, None, None)
 
 
 def test_partial_2dof_front_sine_tracks(repo):

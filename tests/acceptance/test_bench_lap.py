@@ -50,6 +50,19 @@ def test_dr2_lap_2dof_passes(dr2_npz, report_dir):
     assert run.recording.t[-1] - run.lap_start_s > 195.0                # the whole 199.6 s stage ran
 
 
+def test_dr2_lap_3dof_cueing_rear_pair_grows_front_tracks(dr2_npz, report_dir):
+    """Issue 8 / seed 6.2 with `driver` and the decentralised CMAX law, on the 3-DOF DR2 lap with the
+    3dof cueing: the rear pair's antiphase error grows (1 s p2p doubles over >= 3 s, reaches 10 mm)
+    while axis 1 stays within 2 mm p95 of its nominal."""
+    run, result = run_lap(str(dr2_npz), "3dof", "3dof", DEFAULT_RIG, load="driver", progress=False)
+    _save(result, run, report_dir, "lap-dr2-3dof-cueing-3dof")
+    assert _value(result, "rear.antiphase_growing").outcome == "FAIL"
+    assert _value(result, "rear.antiphase_growth_to_mm").value >= 10.0
+    assert _value(result, "rear.antiphase_growth_duration_s").value >= 3.0
+    assert _value(result, "a1.tracking_p95_mm").value <= 2.0
+    assert any("rear-pair instability" in f for f in result.metadata["findings"])
+
+
 def test_dr2_lap_3dof_shows_rear_pair_instability(dr2_npz, report_dir):
     run, result = run_lap(str(dr2_npz), None, "3dof", DEFAULT_RIG, progress=False)
     _save(result, run, report_dir, "lap-dr2-3dof")
