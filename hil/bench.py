@@ -10,10 +10,13 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from itertools import chain
+from operator import itemgetter
 
 import numpy as np
 
 from .axis import layout as L
+from .axis.cmax import FAULTS
 from .cueing.frame import FrameLayout, load_layout
 from .recorder import Recorder, bench_channels
 from .rig import VirtualRig
@@ -106,29 +109,66 @@ def start_up(rig: VirtualRig, limit_s: float = 15.0) -> float:
 
 class _Tape:
     """Per-scan snapshots, cheap per tick: the state arrays into preallocated blocks, the PLC
-    words, status, commands and counters as one tuple; turned into channels at the end."""
+    words, status, commands and counters as one tuple, each program's step and active flag as
+    two tuples, the CMAX fault codes only when they change; turned into channels at the end."""
 
     def __init__(self, n: int):
         self.n = 0
         self.S = np.zeros((n, 3, L.N_S))
         self.C = np.zeros((n, 3, L.N_C))
         self.rows: list[tuple] = []   # ROW_FIELDS
+        self.programs: tuple[int, ...] = ()   # the loaded program's Pn, bound on the first add
+        self.steps: list[tuple] = []          # Cpu.step of each of programs
+        self.active: list[tuple] = []         # Cpu.active of each of programs
+        self.fault_log: list[tuple] = [(0, (None, None, None))]   # (row, Cmax.fault of axes 1..3) at changes
+        self._pick = None
 
     ROW_FIELDS = ("t", "r106", "r107", "r108", "sp1", "sp2", "sp3", "st1", "st2", "st3",
                   "cmd1", "cmd2", "cmd3", "roll", "pitch", "heave", "received", "refused", "lap_idx")
+    #: CMAX fault code -> number in the a{k}.fault_code channels (0: no fault; then hil.axis.cmax.FAULTS order)
+    FAULT_CODES = {None: 0, **{code: i + 1 for i, code in enumerate(FAULTS)}}
 
-    def add(self, S, C, row: tuple) -> None:
-        if self.n == len(self.S):
+    def _bind(self, cpu) -> None:
+        """Pick, per scan, the step and the active flag of every program the CPU has loaded."""
+        self.programs = tuple(sorted(cpu.steps))
+        if len(self.programs) > 1:
+            self._pick = itemgetter(*self.programs)
+        else:   # itemgetter of one index gives a bare value, of none is an error
+            self._pick = lambda xs, ps=self.programs: tuple(xs[n] for n in ps)
+
+    def add(self, S, C, row: tuple, cpu, axes) -> None:
+        """One scan: the state arrays, ``row`` (ROW_FIELDS), each program's step and the axes' fault codes."""
+        if self._pick is None:
+            self._bind(cpu)
+        n = self.n
+        if n == len(self.S):
             self.S = np.concatenate([self.S, np.zeros_like(self.S)])
             self.C = np.concatenate([self.C, np.zeros_like(self.C)])
-        self.S[self.n] = S
-        self.C[self.n] = C
+        self.S[n] = S
+        self.C[n] = C
         self.rows.append(row)
-        self.n += 1
+        self.steps.append(self._pick(cpu.step))
+        self.active.append(self._pick(cpu.active))
+        faults = (axes[0].fault, axes[1].fault, axes[2].fault)
+        if faults != self.fault_log[-1][1]:   # rare: log the change, expanded in columns()
+            self.fault_log.append((n, faults))
+        self.n = n + 1
 
     def columns(self) -> dict[str, np.ndarray]:
+        """Per-scan arrays: ROW_FIELDS, then p{n}_step / p{n}_active per program, fault1..fault3 (codes)."""
         a = np.array(self.rows, dtype=float).reshape(-1, len(self.ROW_FIELDS))
-        return {name: a[:, i] for i, name in enumerate(self.ROW_FIELDS)}
+        cols = {name: a[:, i] for i, name in enumerate(self.ROW_FIELDS)}
+        m = len(self.programs)
+        steps, active = (np.fromiter(chain.from_iterable(x), np.int16, self.n * m).reshape(self.n, m).astype(float)
+                         for x in (self.steps, self.active))
+        for j, p in enumerate(self.programs):
+            cols[f"p{p}_step"], cols[f"p{p}_active"] = steps[:, j], active[:, j]
+        codes = np.zeros((self.n, 3))
+        for i, faults in self.fault_log:
+            codes[i:] = [self.FAULT_CODES[f] for f in faults]
+        for k in (1, 2, 3):
+            cols[f"fault{k}"] = codes[:, k - 1]
+        return cols
 
 
 def preroll_frames(start_strokes, first_strokes, layout: FrameLayout, hold_s: float = 1.0) -> list:
@@ -222,7 +262,7 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
         ax = rig.axes
         tape.add(rig.S, rig.C, (rig.t_s, R[106], R[107], R[108], O[sp[0]], O[sp[1]], O[sp[2]], ax[0].status_word,
                                 ax[1].status_word, ax[2].status_word, *cmd, *pose, receiver.stats.received,
-                                n_refused, lap_idx))
+                                n_refused, lap_idx), rig.station.cpu, ax)
         if progress and rt - last_report >= 1.0:
             last_report = rt
             progress(min(1.0, rt / max(lap_len + settle_s, 1e-9)))
@@ -252,9 +292,12 @@ def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
     """Channels (units in the names' conventions of hil.recorder) from the tape."""
     n = tape.n
     extra = {f"a{k}.{name}": u for k in (1, 2, 3) for name, u in
-             (("target_mm", "mm"), ("piston_mm", "mm"), ("mode", "1"), ("switches", "1"), ("spool", "1"))}
+             (("target_mm", "mm"), ("piston_mm", "mm"), ("mode", "1"), ("switches", "1"), ("spool", "1"),
+              ("fault_code", "1"))}
+    extra.update({f"plc.p{p}_step": "1" for p in tape.programs})
     extra.update({name: units for name, (units, _) in lap_signals.items()})
-    rec = Recorder(bench_channels(3, extra=extra), capacity=max(n, 1), metadata={"time_base": "PLC scan"})
+    meta = {"time_base": "PLC scan", "fault_codes": [None, *FAULTS], "programs": list(tape.programs)}
+    rec = Recorder(bench_channels(3, extra=extra), capacity=max(n, 1), metadata=meta)
     S, C, T = tape.S[:n], tape.C[:n], tape.columns()
     patm = rig.P[:, L.P_PATM]
     cols = {"t_s": T["t"]}
@@ -275,6 +318,9 @@ def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
         cols[f"a{k}.mode"] = C[:, i, L.C_MODE]
         cols[f"a{k}.switches"] = C[:, i, L.C_SWITCHES]
         cols[f"a{k}.spool"] = S[:, i, L.S_SPOOL]
+        cols[f"a{k}.fault_code"] = T[f"fault{k}"]
+    for p in tape.programs:   # the step index of each program, -1 while it is not active
+        cols[f"plc.p{p}_step"] = np.where(T[f"p{p}_active"] != 0, T[f"p{p}_step"], -1.0)
     cols["pose.roll_rad"], cols["pose.pitch_rad"], cols["pose.heave_m"] = T["roll"], T["pitch"], T["heave"]
     cols["plc.frames_received"] = T["received"]
     cols["plc.frames_refused"] = T["refused"]

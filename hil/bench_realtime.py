@@ -17,8 +17,8 @@ import numpy as np
 
 from plc_emulator.config_errors import port_arg
 
-from .bench_commands import DEFAULT_CUEING, EXIT_FAIL, LAP_HELP, PROGRAMS, _fail, _print_result, \
-    _startup_failed, add_fault_options, add_load_option, faults_from, head, input_errors, positive, run_lap
+from .bench_commands import EXIT_FAIL, LAP_HELP, _fail, _print_result, _startup_failed, add_fault_options, \
+    add_load_option, faults_from, input_errors, positive
 
 ZERO_POINT_MM = 70.0
 PARK_BAND_MM = 1.0 + 0.8
@@ -50,6 +50,8 @@ def build_realtime_rig(program, rig_yaml, platform: str, bind: str, udp_port: in
 def cmd_rig(args) -> int:
     """Run the virtual rig in real time until Ctrl-C."""
     from plc_emulator.realtime import RealtimeLoop
+
+    from .acceptance.lap_run import PROGRAMS
     program = args.program or PROGRAMS[args.platform]
     try:
         faults = faults_from(args)
@@ -229,6 +231,7 @@ def _actual_strokes(host: str, port: int) -> tuple[int, int, int]:
 def cmd_bench(args) -> int:
     """Prove the lap on the virtual rig, then stream it to a PLC and read the axes back over EasyIP."""
     from .acceptance.measurement import FAIL, TestResult
+    from .acceptance.lap_run import DEFAULT_CUEING, head, run_lap
     from .acceptance.signals import tracking_error
     from .bench import preroll_frames
     from .cueing.sender import TargetRefused, check_target, parse_target, send

@@ -15,10 +15,19 @@ from pathlib import Path
 import numpy as np
 
 from hil.acceptance.measurement import TestResult
-from hil.acceptance.signals import derivatives
+from hil.acceptance.signals import bit, derivatives
+from hil.axis.fhpp import S_FAULT
 from hil.recorder import Recorder
 from hil.report_html import render_html
-from hil.report_plots import TABLE_5_1, plot_channels, plot_motion_limits, plot_step, plot_tracking
+from hil.report_plots import (
+    TABLE_5_1,
+    mask_spans,
+    plot_channels,
+    plot_held,
+    plot_motion_limits,
+    plot_step,
+    plot_tracking,
+)
 
 #: report kinds; "step" adds the Fig 3-9 style step-response plot
 KINDS = ("lap", "step", "bench", "fidelity")
@@ -26,6 +35,11 @@ KINDS = ("lap", "step", "bench", "fidelity")
 TOLERANCE_MM = 1.0
 #: stroke about which Table 5-1 position is measured: reference zero point 70 mm (seed 6.2, Fig 6-14)
 STROKE_REF_MM = 70.0
+#: an axis whose actual position spans no more than this is drawn as held when the metadata does
+#: not say which axes were driven: one 0.01 mm position unit of the CMAX (FHPP)
+HELD_PTP_MM = 0.01
+#: FAULT intervals closer than 1/SPAN_RESOLUTION of the plotted time are shaded as one (about a pixel)
+SPAN_RESOLUTION = 2000
 
 _ACT = re.compile(r"^a(\d+)\.actual_mm$")
 
@@ -63,7 +77,10 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
 
     ``recording`` is a ``Recorder`` (or a mapping name -> array with ``time_channel`` in s) or
     None for a JSON + HTML report without plots. Per actuator k with ``a{k}.actual_mm``:
-    ``a{k}_tracking.png`` (needs ``a{k}.nominal_mm``; band = +-``tolerance_mm``, Table 3-1),
+    ``a{k}_tracking.png`` (needs ``a{k}.nominal_mm``; band = +-``tolerance_mm``, Table 3-1; with
+    ``a{k}.stroke_cmd_mm`` the frame's stroke too; FAULT intervals from ``a{k}.scon`` and the
+    frozen intervals of ``result.metadata['frozen']`` shaded; an axis absent from
+    ``result.metadata['driven_axes']``, or standing still without it, is drawn as held),
     ``a{k}_motion.png`` (stroke - ``stroke_ref_mm`` in m, velocity, acceleration from
     ``signals.derivatives(smooth_s)`` against Table 5-1 ``limits``), and for ``kind="step"``
     ``a{k}_step.png`` (seed Fig 3-9 style). ``extra_plots`` are (title, channel names[, file
@@ -91,10 +108,8 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
                                  "(style of seed Fig 3-9)", p.name))
                 files.plots.append(p)
             if nominal is not None:
-                p = plot_tracking(out / f"a{k}_tracking.png", t, nominal, actual, k, tolerance_mm,
-                                  max_points)
-                captions.append((f"Actuator {k}: nominal vs actual with ±{tolerance_mm:g} mm band "
-                                 "(Table 3-1) and tracking error", p.name))
+                caption, p = _tracking_plot(out, recording, t, k, result.metadata, tolerance_mm, max_points)
+                captions.append((caption, p.name))
                 files.plots.append(p)
             if t.size >= 3:
                 pos_m = (actual - stroke_ref_mm) / 1000.0
@@ -128,6 +143,52 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
     result.to_json(files.json, kind=kind, plots=doc["plots"], recording=doc["recording"])
     files.html.write_text(render_html(doc, captions), encoding="utf-8")
     return files
+
+
+def is_held(recording: Recorder | Mapping[str, np.ndarray], k: int, metadata: Mapping) -> bool:
+    """Whether actuator k was held, not driven: absent from ``metadata['driven_axes']`` if given, else its
+    ``a{k}.actual_mm`` spans at most ``HELD_PTP_MM`` [mm]."""
+    driven = metadata.get("driven_axes")
+    if driven is not None:
+        return k not in {int(a) for a in driven}
+    x = _col(recording, f"a{k}.actual_mm")
+    x = x[np.isfinite(x)] if x is not None else np.empty(0)
+    return bool(x.size) and float(np.ptp(x)) <= HELD_PTP_MM
+
+
+def frozen_spans(metadata: Mapping, k: int) -> list[tuple[float, float]]:
+    """(start, end) [s, recording time] of axis k's frozen intervals in ``metadata['frozen']`` (dicts
+    with axis, t_start_s, t_end_s as written by ``Frozen.to_dict``, or t_start/t_end; or Frozen objects)."""
+    out = []
+    for f in metadata.get("frozen") or ():
+        d = f if isinstance(f, Mapping) else vars(f)
+        if int(d["axis"]) == k:
+            out.append((float(d.get("t_start_s", d.get("t_start"))), float(d.get("t_end_s", d.get("t_end")))))
+    return out
+
+
+def _tracking_plot(out: Path, recording, t: np.ndarray, k: int, metadata: Mapping, tolerance_mm: float,
+                   max_points: int) -> tuple[str, Path]:
+    """Actuator k's tracking plot (or its 'held' plot) into ``out``; returns (caption, path)."""
+    path = out / f"a{k}_tracking.png"
+    actual = _col(recording, f"a{k}.actual_mm")
+    if is_held(recording, k, metadata):
+        return (f"Actuator {k}: held, not driven by the program (no tracking to judge)",
+                plot_held(path, t, actual, k, max_points))
+    scon = _col(recording, f"a{k}.scon")
+    pixel_s = (t[-1] - t[0]) / SPAN_RESOLUTION
+    faults = mask_spans(t, bit(np.nan_to_num(scon), S_FAULT), pixel_s) if scon is not None else []
+    frozen = frozen_spans(metadata, k)
+    p = plot_tracking(path, t, _col(recording, f"a{k}.nominal_mm"), actual, k, tolerance_mm, max_points,
+                      commanded_mm=_col(recording, f"a{k}.stroke_cmd_mm"), fault_spans=faults,
+                      frozen_spans=frozen)
+    caption = (f"Actuator {k}: commanded (frame), CMAX nominal and actual position with ±{tolerance_mm:g} mm "
+               "band (Table 3-1), and the errors actual - commanded and actual - nominal")
+    if faults:
+        caption += f"; {len(faults)} FAULT interval(s) shaded red"
+    if frozen:
+        caption += f"; {len(frozen)} frozen interval(s) (frames arriving, setpoint not following) shaded grey"
+    return caption, p
 
 
 def _time(recording: Recorder | Mapping[str, np.ndarray], time_channel: str) -> np.ndarray:

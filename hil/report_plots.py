@@ -53,28 +53,109 @@ def _line(ax, t, y, max_points, **kw) -> None:
     ax.plot(td, yd, **kw)
 
 
-def plot_tracking(path: Path, t: np.ndarray, nominal_mm: np.ndarray, actual_mm: np.ndarray, k: int,
-                  tolerance_mm: float = 1.0, max_points: int = 4000) -> Path:
-    """Nominal vs actual (mm) with the +-tolerance band, and the tracking error (mm), vs time (s)."""
-    fig = Figure(figsize=(9, 6), layout="constrained")
+#: shading of the tracking plots per kind of interval: axvspan style and legend label; FAULT is
+#: hatched so that it stays readable where it overlaps a frozen interval
+SPAN_STYLE = {"fault": ({"facecolor": "none", "edgecolor": "tab:red", "hatch": "///", "alpha": 0.6},
+                        "axis FAULT (SCON bit 3)"),
+              "frozen": ({"facecolor": "tab:gray", "alpha": 0.25}, "frozen: frames arrive, setpoint does not follow")}
+
+
+def mask_spans(t: np.ndarray, mask: np.ndarray, min_gap_s: float = 0.0) -> list[tuple[float, float]]:
+    """The (start, end) times [s] of the runs of True in ``mask``; a run ends at the next sample's time.
+
+    Runs less than ``min_gap_s`` [s] apart are merged (a flickering bit stays a few patches).
+    """
+    t = np.asarray(t, dtype=np.float64)
+    m = np.asarray(mask, dtype=bool)
+    if not m.any():
+        return []
+    d = np.diff(np.r_[0, m.astype(np.int8), 0])
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    out: list[tuple[float, float]] = []
+    for a, b in zip(starts, ends, strict=True):
+        t0, t1 = float(t[a]), float(t[min(b, t.size - 1)])
+        if out and t0 - out[-1][1] < min_gap_s:
+            out[-1] = (out[-1][0], t1)
+        else:
+            out.append((t0, t1))
+    return out
+
+
+def _shade(axes, spans: dict[str, Sequence[tuple[float, float]]]) -> None:
+    """Shade each kind's spans on every axis, labelled once (on the first axis) for the legend."""
+    for kind, items in spans.items():
+        style, label = SPAN_STYLE[kind]
+        for j, ax in enumerate(axes):
+            for i, (a, b) in enumerate(items):
+                ax.axvspan(a, b, lw=0, gid=kind, label=label if i == 0 and j == 0 else None, **style)
+
+
+def tracking_figure(t: np.ndarray, nominal_mm: np.ndarray, actual_mm: np.ndarray, k: int,
+                    tolerance_mm: float = 1.0, max_points: int = 4000, *, commanded_mm: np.ndarray | None = None,
+                    fault_spans: Sequence[tuple[float, float]] = (),
+                    frozen_spans: Sequence[tuple[float, float]] = ()) -> Figure:
+    """Commanded (frame), CMAX nominal and actual stroke (mm) with the +-tolerance band, and the errors
+    actual - commanded and actual - nominal (mm), vs time (s); FAULT and frozen spans (s) shaded
+    (patches with gid "fault" / "frozen")."""
+    fig = Figure(figsize=(11, 6), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
+    _shade((ax1, ax2), {"fault": fault_spans, "frozen": frozen_spans})
     td, nd = decimate_minmax(t, nominal_mm, max_points)
     ax1.fill_between(td, nd - tolerance_mm, nd + tolerance_mm, color="tab:blue", alpha=0.15, lw=0,
                      label=f"nominal ± {tolerance_mm:g} mm (Table 3-1)")
-    ax1.plot(td, nd, color="tab:blue", lw=1.2, label="nominal")
+    if commanded_mm is not None:
+        _line(ax1, t, commanded_mm, max_points, color="tab:green", lw=0.9, label="commanded (frame stroke)")
+    ax1.plot(td, nd, color="tab:blue", lw=1.2, label="CMAX nominal")
     _line(ax1, t, actual_mm, max_points, color="tab:red", lw=1.0, label="actual")
     ax1.set_ylabel("stroke (mm)")
-    ax1.set_title(f"Actuator {k}: nominal vs actual position")
-    ax1.legend(loc="best", fontsize=8)
+    ax1.set_title(f"Actuator {k}: commanded, nominal and actual position")
+    ax1.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax1.grid(True, alpha=0.3)
-    _line(ax2, t, np.asarray(actual_mm) - np.asarray(nominal_mm), max_points, color="tab:purple",
+    actual = np.asarray(actual_mm, dtype=np.float64)
+    if commanded_mm is not None:
+        _line(ax2, t, actual - np.asarray(commanded_mm, dtype=np.float64), max_points, color="tab:green",
+              lw=0.9, label="actual - commanded")
+    _line(ax2, t, actual - np.asarray(nominal_mm, dtype=np.float64), max_points, color="tab:purple",
           lw=0.9, label="actual - nominal")
     for s in (-tolerance_mm, tolerance_mm):
         ax2.axhline(s, color="k", ls="--", lw=0.8)
-    ax2.set_ylabel("tracking error (mm)")
+    ax2.set_ylabel("error (mm)")
     ax2.set_xlabel("time (s)")
+    ax2.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax2.grid(True, alpha=0.3)
+    return fig
+
+
+def held_figure(t: np.ndarray, actual_mm: np.ndarray, k: int, max_points: int = 4000) -> Figure:
+    """An axis the program does not drive: its position (mm) vs time (s) as a labelled 'held' line."""
+    fig = Figure(figsize=(9, 3), layout="constrained")
+    ax = fig.subplots()
+    y = np.asarray(actual_mm, dtype=np.float64)
+    at = float(np.nanmedian(y)) if np.isfinite(y).any() else float("nan")
+    _line(ax, t, y, max_points, color="tab:gray", lw=1.2, label=f"held at {at:.2f} mm (not driven)")
+    if np.isfinite(at):   # a flat line, not a magnified encoder count
+        ax.set_ylim(at - 5.0, at + 5.0)
+    ax.set_title(f"Actuator {k}: held, not driven by the program (no tracking to judge)")
+    ax.set_ylabel("stroke (mm)")
+    ax.set_xlabel("time (s)")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    return fig
+
+
+def plot_tracking(path: Path, t: np.ndarray, nominal_mm: np.ndarray, actual_mm: np.ndarray, k: int,
+                  tolerance_mm: float = 1.0, max_points: int = 4000, *, commanded_mm: np.ndarray | None = None,
+                  fault_spans: Sequence[tuple[float, float]] = (),
+                  frozen_spans: Sequence[tuple[float, float]] = ()) -> Path:
+    """:func:`tracking_figure` (strokes in mm, times in s) written to ``path`` as PNG."""
+    fig = tracking_figure(t, nominal_mm, actual_mm, k, tolerance_mm, max_points, commanded_mm=commanded_mm,
+                          fault_spans=fault_spans, frozen_spans=frozen_spans)
     return _save(fig, path)
+
+
+def plot_held(path: Path, t: np.ndarray, actual_mm: np.ndarray, k: int, max_points: int = 4000) -> Path:
+    """:func:`held_figure` written to ``path`` (PNG)."""
+    return _save(held_figure(t, actual_mm, k, max_points), path)
 
 
 def plot_motion_limits(path: Path, t: np.ndarray, position_m: np.ndarray, velocity_m_s: np.ndarray,

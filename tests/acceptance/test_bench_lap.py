@@ -6,7 +6,7 @@ import pytest
 
 from hil.acceptance.lap import P95_LIMIT_MM
 from hil.bench import RunFaults
-from hil.bench_commands import run_lap
+from hil.acceptance.lap_run import run_lap
 from hil.report import write_report
 from hil.rig import DEFAULT_RIG
 from hil.wire import WireFaults

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from hil.bench import run_lockstep
-from hil.bench_commands import PROGRAMS
+from hil.acceptance.lap_run import PROGRAMS
 from hil.bench_realtime import build_realtime_rig
 from hil.cueing.source import FrameSource
 from hil.rig import DEFAULT_RIG, VirtualRig

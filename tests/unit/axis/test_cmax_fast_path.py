@@ -6,7 +6,7 @@ import pytest
 
 from hil.axis.cmax import Cmax
 from hil.bench import RunFaults
-from hil.bench_commands import run_lap
+from hil.acceptance.lap_run import run_lap
 from hil.rig import DEFAULT_RIG
 from hil.wire import WireFaults
 

@@ -1,0 +1,79 @@
+"""Running one live lap on the virtual rig: telemetry -> cueing -> frames -> lock-step run -> measurements."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from ..bench import RunFaults, run_lockstep
+from ..cueing.fidelity import CHANNELS, simulator_motion, vehicle_motion
+from ..cueing.source import FrameSource
+from ..cueing.telemetry import load_lap
+from ..cueing.vestibular import Vestibular
+from ..progress import ProgressBar
+from ..rig import VirtualRig
+from .faults import fault_findings
+from .lap import lap_measurements
+
+REPO = Path(__file__).resolve().parents[2]
+PROGRAMS = {"2dof": REPO / "fixtures" / "plc" / "appendix_c.awl", "3dof": REPO / "fixtures" / "plc" / "three_axis.awl"}
+DEFAULT_CUEING = {"2dof": "2dof", "3dof": "appendix-d"}
+
+
+def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None, faults=None,
+            load: str = "driver", duration_s: float | None = None, progress: bool = True,
+            axis_overrides: dict | None = None):
+    """Run one lap on the virtual rig in lock-step and measure it; returns (BenchRun, TestResult).
+
+    ``axis_overrides`` replaces SI axis values on all three axes (e.g. setpoint_filter_time).
+    """
+    faults = faults or RunFaults()
+    mode = cueing or DEFAULT_CUEING[platform]
+    stream = load_lap(lap)
+    if duration_s is not None:
+        stream = head(stream, duration_s)
+    source = FrameSource(stream, mode)
+    rig = VirtualRig.from_files(program or PROGRAMS[platform], rig_yaml, platform=platform, load=load,
+                                axis_overrides=axis_overrides)
+    frames = list(source)
+    signals = vestibular_channels(stream, source.result)
+    with ProgressBar(100, f"lap {Path(str(lap)).name} {mode}/{platform}", enabled=None if progress else False) as bar:
+        run = run_lockstep(rig, frames, faults, source.layout, progress=lambda f: bar.update(int(100 * f)),
+                           lap_signals=signals)
+    run.metadata.update(lap=str(lap), cueing=mode, platform=platform, program=str(program or PROGRAMS[platform]),
+                        load_case=rig.load.name, telemetry_counts=dict(stream.counts))
+    result = lap_measurements(run, f"live lap {Path(str(lap)).name} ({mode}, {platform})", fault_findings(run, faults))
+    if platform == "3dof" and "rear.antiphase_growing" in {m.name for m in result.measurements}:
+        if result["rear.antiphase_growing"].value:
+            v = {m.name[5:]: m.value for m in result.measurements if m.name.startswith("rear.")}
+            t0 = v["antiphase_growth_start_s"]
+            result.metadata["findings"].append(
+                f"rear-pair instability (seed 6.2): the antiphase tracking error (e2 - e3)/2 of actuators 2 and 3 "
+                f"grows from {v['antiphase_growth_from_mm']:.1f} mm peak-to-peak at {t0:.0f} s (lap time) to "
+                f"{v['antiphase_growth_to_mm']:.1f} mm at {t0 + v['antiphase_growth_duration_s']:.0f} s "
+                f"(x{v['antiphase_growth']:.0f} in 1 s windows); largest {v['antiphase_p2p_max_mm']:.1f} mm, "
+                f"dominant frequency {v['antiphase_freq_hz']:.2f} Hz")
+    return run, result
+
+
+def vestibular_channels(stream, result) -> dict:
+    """Sensed vehicle and sensed simulator motion (seed Tables 4-1, 4-2) per 10 ms lap sample."""
+    vest = Vestibular(0.01)
+    f_v, w_v = vehicle_motion(stream)
+    f_s, w_s = simulator_motion(result)
+    veh = np.column_stack([vest.sense_force(f_v), vest.sense_rotation(w_v)])
+    sim = np.column_stack([vest.sense_force(f_s), vest.sense_rotation(w_s)])
+    out = {}
+    for i, (c, units) in enumerate(CHANNELS):
+        out[f"vest.vehicle_{c}"] = (units, veh[:, i])
+        out[f"vest.sim_{c}"] = (units, sim[:, i])
+    return out
+
+
+def head(stream, seconds: float):
+    """The first ``seconds`` of a telemetry stream (a shorter lap)."""
+    n = max(1, int(round(seconds / 0.01)))
+    cut = {f.name: getattr(stream, f.name)[:n] for f in dataclasses.fields(stream)
+           if f.name in ("t_s", "f_mps2", "angles_rad", "rates_radps", "raw") and getattr(stream, f.name) is not None}
+    return dataclasses.replace(stream, **cut)
