@@ -5,12 +5,23 @@ import numpy as np
 
 from ..axis.fhpp import S_FAULT
 from ..bench import BenchRun, RunFaults
+from .freeze import frozen_in_run
 from .signals import bit
 
 
 def _window(run: BenchRun, start_s: float, length_s: float) -> np.ndarray:
     t = run.recording.t - run.lap_start_s
     return (t >= start_s) & (t < start_s + length_s)
+
+
+def _setpoints_after(run: BenchRun) -> str:
+    """What became of the setpoints, read off the recording (frozen intervals)."""
+    frozen = frozen_in_run(run)
+    if not frozen:
+        return "setpoints kept reaching every driven axis"
+    first = min(frozen, key=lambda f: f.t_start_s)
+    return (f"setpoints stopped reaching axis {first.axis} from {first.lap_t_start_s:.2f} s while frames kept "
+            "arriving (frozen platform, below)")
 
 
 def fault_findings(run: BenchRun, faults: RunFaults) -> list[str]:
@@ -53,14 +64,15 @@ def fault_findings(run: BenchRun, faults: RunFaults) -> list[str]:
         after = run.recording.t - run.lap_start_s >= faults.supply_drop_at_s
         faulted = [k for k in axes if np.any(bit(rec[f"a{k}.scon"][after], S_FAULT))]
         out.append(f"supply drop to {faults.supply_bar:g} bar at {faults.supply_drop_at_s:g} s: below the "
-                   f"CMAX's 3.0 bar minimum (PNU 1141); FAULT raised on axes {faulted or 'none'}. Appendix C "
-                   "does not watch FAULT after start-up, keeps writing OW130 and never sends RESET.")
+                   f"CMAX's 3.0 bar minimum (PNU 1141); FAULT raised on axes {faulted or 'none'}. The program "
+                   f"does not watch FAULT after start-up and never sends RESET; {_setpoints_after(run)}.")
     if faults.encoder_fault_at_s is not None:
         k = faults.encoder_axis
         after = run.recording.t - run.lap_start_s >= faults.encoder_fault_at_s
         f = bool(np.any(bit(rec[f"a{k}.scon"][after], S_FAULT)))
         out.append(f"encoder fault on axis {k} at {faults.encoder_fault_at_s:g} s: the CMAX "
-                   f"{'raised' if f else 'did not raise'} FAULT; the program does not react to it.")
+                   f"{'raised' if f else 'did not raise'} FAULT; the program does not react to it (no RESET); "
+                   f"{_setpoints_after(run)}.")
     if out:
         inside = all(rec[f"a{k}.actual_mm"].min() >= 10.0 - 1e-9 and rec[f"a{k}.actual_mm"].max() <= 130.0 + 1e-9
                      for k in axes)

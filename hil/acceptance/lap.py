@@ -15,14 +15,16 @@ import numpy as np
 from ..axis.fhpp import S_ACK, S_FAULT
 from ..bench import FRAME_S, BenchRun
 from . import signals
+from .freeze import freeze_finding, frozen_in_run, live_mask
 from .measurement import SEED_LIMITS, Measurement, TestResult
-from .rear_pair import antiphase_growth, is_unstable
+from .rear_pair import GROWTH_MIN_MM, antiphase_growth, is_unstable
 
 P95_LIMIT_MM = 2.0
 SRC_P95 = "issue 4: 2-DOF DR2 lap PASSes with p95 tracking error under 2 mm"
 SRC_OSC = ("seed 6.2 / issue 8: rear pair unstable = the 1 s peak-to-peak of its antiphase error at least "
            "doubles over 3 s or more and reaches 10 mm")
 SRC_COUNTS = "issue 4: frames sent = received + lost"
+SRC_FROZEN = "issue 8: a platform whose setpoints stop while frames keep arriving is frozen, whatever it tracks"
 SRC_STOPS = "seed 3.1: DNCI 250 mm stroke; end stops must never be hit"
 SRC_FAULT = "REFERENCE 3: a CMAX fault (e.g. the 2000 ms position-control timeout) stops the axis"
 #: smoothing before differentiating a sampled position for Table 5-1 (a 1 mm frame step or a
@@ -56,6 +58,17 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
                 0, 0, SRC_COUNTS)
     res.measure("startup_s", run.startup_s, "s", 0.0, 15.0, "issue 3: start-up completes within a documented "
                 "time (15 s, README)")
+    frozen = frozen_in_run(run)
+    live_setpoints = live_mask(rec, frozen, run.driven_axes)
+    res.metadata["frozen"] = [f.to_dict() for f in frozen]
+    if frozen:
+        res.metadata["findings"].append(freeze_finding(frozen, run.lap_start_s))
+    any_frozen = np.zeros(t.size, dtype=bool)
+    for k in run.driven_axes:
+        any_frozen |= ~live_setpoints[k]
+    res.measure("frozen_s", float(np.count_nonzero(any_frozen & sel)) * run.metadata["scan_s"], "s", None, 0.0,
+                SRC_FROZEN, description="time during which setpoints stopped reaching a driven axis while frames "
+                "kept arriving")
     for k in run.driven_axes:
         a = f"a{k}"
         refused = c["refused_by_window"][k - 1]
@@ -63,7 +76,9 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         res.measure(f"{a}.refused_fraction", refused / max(c["datagrams_delivered"], 1), "1", informational=True)
         actual, nominal = rec[f"{a}.actual_mm"], rec[f"{a}.nominal_mm"]
         spos = rec[f"{a}.spos"].astype(np.int64)
-        live = sel & ((spos >> (S_ACK - 8)) & 1).astype(bool)
+        live = sel & ((spos >> (S_ACK - 8)) & 1).astype(bool) & live_setpoints[k]
+        res.measure(f"{a}.live_s", float(np.count_nonzero(live)) * run.metadata["scan_s"], "s", informational=True,
+                    description="tracking figures below are over this much time: ACK set and setpoints live")
         lag = signals.lagged_tracking(t, rec[f"{a}.stroke_cmd_mm"], actual, CMD_MAX_LAG_S, live)
         res.measure(f"{a}.cmd_lag_s", lag.lag_s, "s", informational=True,
                     description=f"best constant lag of actual behind the frame's stroke (goal <= {LAG_GOAL_S} s)")
@@ -101,10 +116,12 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         res.measure(f"{a}.mode_switches", float(np.ptp(rec[f"{a}.switches"][sel])), "1", informational=True)
     rear = [k for k in (2, 3) if k in run.driven_axes]
     if len(rear) == 2:
-        e2 = rec["a2.actual_mm"][sel] - rec["a2.nominal_mm"][sel]
-        e3 = rec["a3.actual_mm"][sel] - rec["a3.nominal_mm"][sel]
+        # only while setpoints reach both rear axes: after a freeze the error is of a standstill
+        both = (live_setpoints[2] & live_setpoints[3])[sel]
+        e2 = np.where(both, rec["a2.actual_mm"][sel] - rec["a2.nominal_mm"][sel], np.nan)
+        e3 = np.where(both, rec["a3.actual_mm"][sel] - rec["a3.nominal_mm"][sel], np.nan)
         for k, e in ((2, e2), (3, e3)):
-            res.measure(f"a{k}.rear_tracking_rms_mm", float(np.sqrt(np.mean(e ** 2))), "mm", informational=True)
+            res.measure(f"a{k}.rear_tracking_rms_mm", float(np.sqrt(np.nanmean(e ** 2))), "mm", informational=True)
         og = antiphase_growth(t[sel], e2, e3)
         res.measure("rear.antiphase_p2p_max_mm", og.max_p2p, "mm", informational=True,
                     description="raw detrended peak-to-peak of (e2 - e3) / 2 per 1 s window")
@@ -115,7 +132,14 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         res.measure("rear.antiphase_growth_start_s", og.growth_t_start - run.lap_start_s, "s", informational=True,
                     description="lap time of the first window of the growth episode")
         res.measure("rear.antiphase_growth_duration_s", og.growth_duration_s, "s", informational=True)
-        res.measure("rear.antiphase_freq_hz", signals.oscillation(t[sel], 0.5 * (e2 - e3)).freq_hz, "Hz",
-                    informational=True, description="dominant frequency of the antiphase error over the lap")
+        big = np.flatnonzero((og.window_t >= og.growth_t_start) & (og.window_p2p >= GROWTH_MIN_MM))
+        res.measure("rear.antiphase_10mm_at_s", float(og.window_t[big[0]]) - run.lap_start_s if big.size else np.nan,
+                    "s", informational=True, description="lap time of the first 1 s window of the growth episode "
+                    "at or above 10 mm peak-to-peak")
+        t_ep = og.growth_t_start
+        freq = signals.oscillation(t[sel], np.nan_to_num(0.5 * (e2 - e3)), t_ep, t_ep + og.growth_duration_s
+                                   + og.window_s).freq_hz
+        res.measure("rear.antiphase_freq_hz", freq, "Hz", informational=True,
+                    description="dominant frequency of the antiphase error over the growth episode")
         res.measure("rear.antiphase_growing", float(is_unstable(og)), "1", 0, 0, SRC_OSC)
     return res

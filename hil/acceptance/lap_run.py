@@ -47,13 +47,13 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
     if platform == "3dof" and "rear.antiphase_growing" in {m.name for m in result.measurements}:
         if result["rear.antiphase_growing"].value:
             v = {m.name[5:]: m.value for m in result.measurements if m.name.startswith("rear.")}
-            t0 = v["antiphase_growth_start_s"]
             result.metadata["findings"].append(
-                f"rear-pair instability (seed 6.2): the antiphase tracking error (e2 - e3)/2 of actuators 2 and 3 "
-                f"grows from {v['antiphase_growth_from_mm']:.1f} mm peak-to-peak at {t0:.0f} s (lap time) to "
-                f"{v['antiphase_growth_to_mm']:.1f} mm at {t0 + v['antiphase_growth_duration_s']:.0f} s "
-                f"(x{v['antiphase_growth']:.0f} in 1 s windows); largest {v['antiphase_p2p_max_mm']:.1f} mm, "
-                f"dominant frequency {v['antiphase_freq_hz']:.2f} Hz")
+                f"rear-pair instability (seed 6.2): the antiphase tracking error (e2 - e3)/2 of actuators 2 and 3, "
+                f"raw peak-to-peak in 1 s windows, grows from {v['antiphase_growth_from_mm']:.1f} mm at "
+                f"{v['antiphase_growth_start_s']:.0f} s (lap time) and reaches 10 mm at "
+                f"{v['antiphase_10mm_at_s']:.0f} s; "
+                f"largest {v['antiphase_p2p_max_mm']:.1f} mm, dominant frequency {v['antiphase_freq_hz']:.2f} Hz "
+                "over the growth episode")
     return run, result
 
 

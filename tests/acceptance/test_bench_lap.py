@@ -71,6 +71,11 @@ def test_dr2_lap_3dof_shows_rear_pair_instability(dr2_npz, report_dir):
     growing = _value(result, "rear.antiphase_growing")
     assert growing.outcome == "FAIL", [(m.name, m.value) for m in result.measurements if m.name.startswith("rear.")]
     assert _value(result, "rear.antiphase_p2p_max_mm").value >= 10.0
+    # as built, after the rear timeout P4 STEP 0 waits for ACK on all three: a frozen platform
+    assert _value(result, "frozen_s").outcome == "FAIL"
+    frozen = [f for f in result.metadata["findings"] if f.startswith("frozen platform")]
+    assert frozen and "P4 stalled at STEP 0" in frozen[0] and "position_timeout" in frozen[0], frozen
+    assert result.metadata["frozen"] and all(f["t_end_s"] > f["t_start_s"] for f in result.metadata["frozen"])
     assert result.outcome == "FAIL"
     assert any("rear-pair instability" in f for f in result.metadata["findings"])
 
@@ -102,7 +107,10 @@ def test_faults_never_crash_and_counts_add_up(name, faults, report_dir):
     assert c["frames_generated"] == c["frames_sent"] + c["frames_stalled"]
     assert _value(result, "frames.accounting_error").value == 0
     findings = result.metadata["findings"]
-    assert len(findings) >= 2 and "software end positions" in findings[-1]
+    assert len(findings) >= 2 and any("software end positions" in f for f in findings)
+    if name in ("supply", "encoder"):   # P4 waits for ACK after the fault: a frozen platform, reported
+        assert _value(result, "frozen_s").outcome == "FAIL"
+        assert any(f.startswith("frozen platform") and "P4 stalled at STEP 0" in f for f in findings), findings
     if name == "stall":
         assert 140 <= c["frames_stalled"] <= 151   # 1.5 s at 10 ms
         assert "held the last setpoint" in findings[0]
