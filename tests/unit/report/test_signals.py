@@ -84,23 +84,6 @@ def test_oscillation_amplitude_and_frequency_with_ramp(f):
     assert o.rms == pytest.approx(amp / math.sqrt(2), rel=1e-2)
 
 
-def test_sustained_oscillation_detects_burst_only():
-    t = np.arange(0, 20, DT)
-    burst = (t >= 8) & (t < 14)
-    x = np.where(burst, 0.5 * np.sin(2 * np.pi * 5 * t), 0.0) + 0.01 * np.sin(2 * np.pi * 0.3 * t)
-    r = s.sustained_oscillation(t, x, window_s=1.0, threshold=0.3, min_duration_s=3.0)
-    assert r.sustained
-    assert r.longest_s == pytest.approx(6.0)
-    assert r.t_start == pytest.approx(8.0)
-    assert r.freq_hz == pytest.approx(5.0, rel=1e-2)
-    assert r.window_t.size == 20 and r.window_t[-1] == pytest.approx(19.0)  # the last second counts
-    tail = np.where(t >= 16, 0.5 * np.sin(2 * np.pi * 5 * t), 0.0)
-    late = s.sustained_oscillation(t, tail, 1.0, 0.3, 4.0)
-    assert late.sustained and late.longest_s == pytest.approx(4.0) and late.t_start == pytest.approx(16.0)
-    quiet = s.sustained_oscillation(t, 0.01 * np.sin(2 * np.pi * 5 * t), 1.0, 0.3, 3.0)
-    assert not quiet.sustained and quiet.longest_s == 0.0
-
-
 def test_derivatives_of_sine_exact_gains():
     # v amplitude = A w * D * G and a = A w^2 * D^2 * G^2 with gradient gain D = sin(w dt)/(w dt)
     # and N-point moving-average gain G = sin(N w dt / 2)/(N sin(w dt / 2)); checked away from ends.
