@@ -298,6 +298,120 @@ def oscillation(t: object, x: object, t_from: float | None = None, t_to: float |
                        float(np.sqrt(np.mean(r * r))))
 
 
+@dataclass(frozen=True)
+class OscillationGrowth:
+    """Per-window detrended peak-to-peak (units of x) and its largest sustained growth (times in s).
+
+    ``window_t`` are window start times, ``window_p2p`` their peak-to-peak, ``ratio[i]`` =
+    p2p[i] / p2p[i-1] (NaN for the first window and where the previous p2p is ~0). ``growth`` is
+    the largest p2p[j] / p2p[i], i <= j in one sustained run; ``growth_t_start`` the start of
+    window i, ``growth_duration_s`` = (j - i) * window_s, ``growth_p2p_start``/``_end`` p2p[i], p2p[j].
+    """
+
+    window_s: float
+    max_drop: float
+    window_t: np.ndarray
+    window_p2p: np.ndarray
+    ratio: np.ndarray
+    max_p2p: float
+    growth: float
+    growth_t_start: float
+    growth_duration_s: float
+    growth_p2p_start: float
+    growth_p2p_end: float
+
+
+def _detrended_p2p(t: np.ndarray, x: np.ndarray) -> float:
+    """Peak-to-peak (units of x) of x minus its least-squares straight line; NaN under 3 finite samples."""
+    ok = np.isfinite(x)
+    if np.count_nonzero(ok) < 3:
+        return math.nan
+    tc, xc = t[ok] - t[ok].mean(), x[ok] - x[ok].mean()
+    den = float(tc @ tc)
+    r = xc - (float(tc @ xc) / den) * tc if den > 0 else xc
+    return float(np.ptp(r))
+
+
+def _run_starts(p2p: np.ndarray, ratio: np.ndarray, max_drop: float) -> np.ndarray:
+    """Index of the first window of each window's sustained run (-1 for a NaN window)."""
+    starts = np.full(p2p.size, -1, dtype=np.int64)
+    for j in range(p2p.size):
+        if not np.isfinite(p2p[j]):
+            continue
+        cont = j > 0 and starts[j - 1] >= 0 and ratio[j] >= 1.0 - max_drop
+        starts[j] = starts[j - 1] if cont else j
+    return starts
+
+
+def oscillation_growth(t: object, x: object, window_s: float = 1.0, max_drop: float = 0.1) -> OscillationGrowth:
+    """Peak-to-peak of x (units of x) per window of ``window_s`` (s) with only a straight line removed, and its growth.
+
+    Method: consecutive non-overlapping windows of ``window_s`` (whole windows only); in each the
+    least-squares straight line through the finite samples is subtracted and the raw peak-to-peak of the residual is taken; nothing is fitted but the line.
+    A sustained run is a stretch of consecutive windows in which no window's p2p falls by more than
+    ``max_drop`` (fraction) from the previous one (a NaN ratio ends the run); ``growth`` is the largest
+    p2p[j] / p2p[i] with i <= j in one run (1 when nothing grows). Feed it a tracking error.
+    """
+    t, x = _arr(t, "t"), _arr(x, "x")
+    _same(t, x)
+    if not window_s > 0:
+        raise ValueError(f"window_s must be > 0, got {window_s}")
+    if not 0 <= max_drop < 1:
+        raise ValueError(f"max_drop must be in [0, 1), got {max_drop}")
+    if t.size > 1 and not np.all(np.diff(t) > 0):
+        raise ValueError("time must increase")
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    n_win = max(int(np.floor((t[-1] - t[0] + dt) / window_s + 1e-9)), 1)
+    starts = t[0] + window_s * np.arange(n_win)
+    lo = np.searchsorted(t, starts, side="left")
+    hi = np.searchsorted(t, starts + window_s - 0.5 * dt, side="right")
+    p2p = np.array([_detrended_p2p(t[i:j], x[i:j]) for i, j in zip(lo, hi)])
+    max_p2p = float(np.nanmax(p2p)) if np.isfinite(p2p).any() else math.nan
+    ratio = np.full(n_win, math.nan)
+    prev = p2p[:-1]
+    ok = np.isfinite(prev) & (prev > 1e-9 * max_p2p) & (prev > 0)
+    ratio[1:][ok] = p2p[1:][ok] / prev[ok]
+    i, j, g = _best_growth(p2p, _run_starts(p2p, ratio, max_drop))
+    if i < 0:
+        return OscillationGrowth(window_s, max_drop, starts, p2p, ratio, max_p2p, math.nan, math.nan,
+                                 math.nan, math.nan, math.nan)
+    return OscillationGrowth(window_s, max_drop, starts, p2p, ratio, max_p2p, g, float(starts[i]),
+                             (j - i) * window_s, float(p2p[i]), float(p2p[j]))
+
+
+def _best_growth(p2p: np.ndarray, run0: np.ndarray) -> tuple[int, int, float]:
+    """Windows i <= j of one run with the largest p2p[j] / p2p[i] and that factor; (-1, -1, NaN) if none."""
+    best, lo = (-1, -1, math.nan), -1
+    for j in range(p2p.size):
+        if run0[j] < 0:
+            continue
+        if run0[j] == j or p2p[j] <= p2p[lo]:
+            lo = j  # the latest minimum so far in this run
+        g = p2p[j] / p2p[lo] if lo != j else 1.0
+        if best[0] < 0 or g > best[2]:
+            best = (lo, j, float(g))
+    return best
+
+
+def is_growing(og: OscillationGrowth, factor: float = 2.0, min_duration_s: float = 3.0,
+               min_p2p: float = 10.0) -> bool:
+    """True if the window p2p grows by >= ``factor`` over >= ``min_duration_s`` (s) to >= ``min_p2p`` (units of x).
+
+    That is: some windows i < j of one sustained run (see ``oscillation_growth``) with
+    (j - i) * window_s >= min_duration_s, p2p[j] >= factor * p2p[i] and p2p[j] >= min_p2p.
+    """
+    p2p = og.window_p2p
+    ratio = og.ratio
+    run0 = _run_starts(p2p, ratio, og.max_drop)
+    m = max(int(math.ceil(min_duration_s / og.window_s - 1e-9)), 1)
+    for j in range(m, p2p.size):
+        if run0[j] < 0 or j - m < run0[j] or not p2p[j] >= min_p2p:
+            continue
+        if p2p[j] >= factor * float(np.min(p2p[run0[j]: j - m + 1])):
+            return True
+    return False
+
+
 # -- derivatives ----------------------------------------------------------------------------------
 def moving_average(x: object, n: int) -> np.ndarray:
     """Centred n-point moving average (n made odd); near the ends the window shrinks symmetrically."""
