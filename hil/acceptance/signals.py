@@ -347,7 +347,8 @@ def oscillation_growth(t: object, x: object, window_s: float = 1.0, max_drop: fl
     """Peak-to-peak of x (units of x) per window of ``window_s`` (s) with only a straight line removed, and its growth.
 
     Method: consecutive non-overlapping windows of ``window_s`` (whole windows only); in each the
-    least-squares straight line through the finite samples is subtracted and the raw peak-to-peak of the residual is taken; nothing is fitted but the line.
+    least-squares straight line through the finite samples is subtracted and the raw peak-to-peak
+    of the residual is taken; nothing is fitted but the line.
     A sustained run is a stretch of consecutive windows in which no window's p2p falls by more than
     ``max_drop`` (fraction) from the previous one (a NaN ratio ends the run); ``growth`` is the largest
     p2p[j] / p2p[i] with i <= j in one run (1 when nothing grows). Feed it a tracking error.
