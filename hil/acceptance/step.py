@@ -71,6 +71,9 @@ def step_measurements(run: BenchRun, axis: int, s_from: int, s_to: int, t_step: 
         res.measure(f"{a}.time_in_band_s", t_in, "s", None, 2.5, "issue 3: reverse step, report its figures")
         res.measure(f"{a}.final_error_mm", final, "mm", -BAND_MM, BAND_MM, SRC_FINAL)
     res.measure(f"{a}.seed_final_error_mm", SEED_FINAL_MM[axis], "mm", informational=True)
+    if s_to > s_from:
+        res.measure(f"{a}.final_error_minus_seed_mm", final - SEED_FINAL_MM[axis], "mm", informational=True,
+                    description="this axis's final error against its Fig 3-9..3-11 value (aim: within 0.15 mm)")
     track = float(np.abs(x - xn).max())
     if s_to > s_from:
         res.measure(f"{a}.tracking_max_mm", track, "mm", None, BAND_MM, SRC_TRACK)
