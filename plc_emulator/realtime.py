@@ -15,6 +15,7 @@ class RealtimeStats:
 
     scans: int = 0
     overruns: int = 0        # scans started more than one period late (missed slots are skipped)
+    missed_scans: int = 0    # the scan slots skipped by those overruns
     max_late_s: float = 0.0
 
 
@@ -47,18 +48,22 @@ class RealtimeLoop:
                 ready = self.wait(self.servers, deadline - now) if self.servers else time.sleep(deadline - now)
                 for srv in ready or ():
                     srv.serve_pending()
-            for srv in self.servers:
-                srv.serve_pending()
             t = now - t0
             if t >= duration_s:
                 break
+            # the scan first, at its deadline; then one bounded serve, so a client is answered even
+            # when every scan is late (servers bound their own work per call)
             self.step(t)
             self.stats.scans += 1
+            for srv in self.servers:
+                srv.serve_pending()
             late = now - deadline
             self.stats.max_late_s = max(self.stats.max_late_s, late)
             if late > self.period_s:
                 self.stats.overruns += 1
-                k = int((now - t0) / self.period_s)
+                k_now = int((now - t0) / self.period_s)
+                self.stats.missed_scans += k_now - k
+                k = k_now
             k += 1
             if on_second and t >= next_report:
                 on_second(t)
@@ -73,7 +78,7 @@ class RealtimeLoop:
             for sock in sockets:
                 sock.close()
         return (f"stopped after {self.stats.scans} scans, {datagrams()} datagrams, {self.stats.overruns} "
-                f"overruns (max late {self.stats.max_late_s * 1e3:.2f} ms)")
+                f"overruns, {self.stats.missed_scans} missed scans (max late {self.stats.max_late_s * 1e3:.2f} ms)")
 
     def stop_on_signals(self) -> None:
         """Let SIGINT (Ctrl-C) and SIGTERM end the run cleanly after the current scan."""

@@ -70,6 +70,7 @@ class EasyIpStats:
     sends: int = 0
     requests: int = 0
     dropped: dict = field(default_factory=lambda: {"short": 0, "response": 0})
+    deferred_calls: int = 0     # serve calls that hit their packet limit with more waiting
     errors: dict = field(default_factory=lambda: {ERR_OPERAND: 0, ERR_OFFSET: 0, ERR_SIZE: 0, ERR_NO_SUPPORT: 0})
 
 
@@ -111,7 +112,11 @@ def handle(packet: bytes, memory: Memory, stats: EasyIpStats | None = None) -> b
             err = ERR_SIZE
     if not err and (h.req_type or h.req_size):
         err = _check(memory, h.req_type, h.req_offset_server, h.req_size)
-    reply = Header(flags=FLAG_RESPONSE, error=err, counter=h.counter, index=h.index)
+    # the answer echoes the request fields exactly as received (some clients parse the payload
+    # with them); for a request the send fields describe the payload as well (docs/easyip.md)
+    reply = Header(flags=FLAG_RESPONSE, error=err, counter=h.counter, index=h.index, req_type=h.req_type,
+                   req_size=h.req_size, req_offset_server=h.req_offset_server,
+                   req_offset_client=h.req_offset_client)
     if err:
         st.errors[err] += 1
         return None if h.flags & FLAG_NO_ACK else reply.pack()
@@ -127,11 +132,31 @@ def handle(packet: bytes, memory: Memory, stats: EasyIpStats | None = None) -> b
     if h.req_size:
         words = memory.read_words(AREAS[h.req_type], h.req_offset_server, h.req_size)
         reply = Header(flags=FLAG_RESPONSE, counter=h.counter, index=h.index, send_type=h.req_type,
-                       send_size=h.req_size, send_offset=h.req_offset_client)
+                       send_size=h.req_size, send_offset=h.req_offset_client, req_type=h.req_type,
+                       req_size=h.req_size, req_offset_server=h.req_offset_server,
+                       req_offset_client=h.req_offset_client)
         st.requests += 1
     if h.flags & FLAG_NO_ACK:
         return None
     return pack_packet(reply, words)
+
+
+def answer_words(data: bytes) -> tuple[int, int, list[int]]:
+    """(type, client offset, words) of an answer, whichever fields its server used to describe them.
+
+    A server may describe the payload in the send fields (this emulator, and others) or leave them
+    empty and echo the request fields (some third-party servers); both are accepted. Raises
+    ValueError when the payload is shorter than the size the answer states.
+    """
+    h = Header.unpack(data)
+    if h.send_size:
+        typ, offset, size = h.send_type, h.send_offset, h.send_size
+    else:
+        typ, offset, size = h.req_type, h.req_offset_client, h.req_size
+    words = unpack_words(data)
+    if len(words) < size:
+        raise ValueError(f"EasyIP answer states {size} words but carries {len(words)}")
+    return typ, offset, words[:size]
 
 
 def request_packet(typ: int, offset: int, size: int, counter: int = 0) -> bytes:

@@ -1,10 +1,15 @@
 """EasyIP over a UDP socket: serve every pending packet between scans, and a small blocking client."""
 from __future__ import annotations
 
+import select
 import socket
 
 from ..memory import Memory
-from .easyip import EasyIpStats, handle, request_packet, send_packet, unpack_words, Header
+from .easyip import EasyIpStats, Header, answer_words, handle, request_packet, send_packet
+
+#: packets answered per call of :meth:`EasyIpServer.serve_pending`: a flood of requests cannot hold
+#: off the next scan (the rest wait in the socket for the next call and are counted as deferred)
+MAX_PACKETS_PER_CALL = 16
 
 
 class EasyIpServer:
@@ -18,10 +23,17 @@ class EasyIpServer:
         self.sock.setblocking(False)
         self.port = self.sock.getsockname()[1]
 
-    def serve_pending(self) -> int:
-        """Answer every packet waiting on the socket; returns how many were read."""
+    def serve_pending(self, limit: int = MAX_PACKETS_PER_CALL) -> int:
+        """Answer up to ``limit`` packets waiting on the socket; returns how many were read.
+
+        When the limit is reached and more are still waiting, ``stats.deferred_calls`` counts it.
+        """
         n = 0
         while True:
+            if n >= limit:
+                if select.select([self.sock], [], [], 0.0)[0]:
+                    self.stats.deferred_calls += 1
+                return n
             try:
                 data, peer = self.sock.recvfrom(2048)
             except (BlockingIOError, InterruptedError):
@@ -69,7 +81,13 @@ class EasyIpClient:
         h = Header.unpack(data)
         if h.error:
             raise RuntimeError(f"EasyIP error 0x{h.error:02x} reading type {typ} offset {offset}")
-        return unpack_words(data)
+        try:
+            _, _, words = answer_words(data)
+        except ValueError as exc:
+            raise RuntimeError(f"{exc} (reading type {typ} offset {offset})") from None
+        if len(words) != size:
+            raise RuntimeError(f"EasyIP answer carries {len(words)} words, {size} asked (type {typ} offset {offset})")
+        return words
 
     def write(self, typ: int, offset: int, words: list[int]) -> None:
         """Write words; raises OSError on timeout, RuntimeError on an EasyIP error code."""

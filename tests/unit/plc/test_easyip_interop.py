@@ -1,0 +1,158 @@
+"""EasyIP answers readable by clients of both conventions, and a server that survives a flood (issue 12, 1-2).
+
+Some clients describe an answer's payload with its send fields, others with its request fields
+(their own servers echo the request header with only the response flag added). The emulator
+keeps the request fields exactly as received and fills the send fields too; the bench's client
+accepts an answer described either way.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import socket
+import threading
+import time
+
+from plc_emulator.memory import Memory
+from plc_emulator.net.easyip import (
+    ERR_OFFSET, FLAG_RESPONSE, HEADER_BYTES, TYPE_FLAG, TYPE_OUTPUT, Header, answer_words, handle, pack_packet,
+    request_packet, send_packet,
+)
+from plc_emulator.net.easyip_server import EasyIpClient, EasyIpServer
+from plc_emulator.realtime import RealtimeLoop
+from plc_emulator.station import Station
+from plc_helpers import APPENDIX_C
+
+
+def _by_request_fields(answer: bytes) -> list[int]:
+    """A parser of the request-field kind: type, size and client offset from the request fields."""
+    h = Header.unpack(answer)
+    body = answer[HEADER_BYTES:HEADER_BYTES + 2 * h.req_size]
+    return [int.from_bytes(body[i:i + 2], "little") for i in range(0, len(body), 2)]
+
+
+def _by_send_fields(answer: bytes) -> list[int]:
+    """A parser of the send-field kind."""
+    h = Header.unpack(answer)
+    body = answer[HEADER_BYTES:HEADER_BYTES + 2 * h.send_size]
+    return [int.from_bytes(body[i:i + 2], "little") for i in range(0, len(body), 2)]
+
+
+def test_request_answer_echoes_the_request_fields_and_describes_the_payload():
+    m = Memory()
+    m.write_words("F", 20, [11, 22, 33])
+    req = Header(counter=77, index=5, req_type=TYPE_FLAG, req_size=3, req_offset_server=20, req_offset_client=9)
+    answer = handle(req.pack(), m)
+    h = Header.unpack(answer)
+    assert h.flags == FLAG_RESPONSE and h.error == 0 and h.counter == 77 and h.index == 5
+    assert (h.req_type, h.req_size, h.req_offset_server, h.req_offset_client) == (TYPE_FLAG, 3, 20, 9)
+    assert (h.send_type, h.send_size, h.send_offset) == (TYPE_FLAG, 3, 9)
+    assert _by_request_fields(answer) == _by_send_fields(answer) == [11, 22, 33]
+    assert answer_words(answer) == (TYPE_FLAG, 9, [11, 22, 33])
+
+
+def test_error_and_send_answers_echo_the_request_fields_too():
+    m = Memory()
+    bad = Header(counter=3, req_type=TYPE_FLAG, req_size=4, req_offset_server=60_000, req_offset_client=1)
+    h = Header.unpack(handle(bad.pack(), m))
+    assert h.error == ERR_OFFSET and (h.req_type, h.req_size, h.req_offset_server, h.req_offset_client) == \
+        (TYPE_FLAG, 4, 60_000, 1)
+    h = Header.unpack(handle(send_packet(TYPE_OUTPUT, 130, [7000], counter=4), m))
+    assert h.error == 0 and h.send_size == 0 and len(handle(send_packet(TYPE_OUTPUT, 130, [1]), m)) == HEADER_BYTES
+
+
+def _echo_server(sock: socket.socket, words: list[int], n: int) -> None:
+    """A third-party style server: answers by echoing the request header with the response flag only."""
+    for _ in range(n):
+        data, peer = sock.recvfrom(2048)
+        h = Header.unpack(data)
+        echo = Header(h.flags | FLAG_RESPONSE, 0, h.counter, h.index, h.spare1, h.send_type, h.send_size,
+                      h.send_offset, h.spare2, h.req_type, h.req_size, h.req_offset_server, h.req_offset_client)
+        sock.sendto(pack_packet(echo, words[:h.req_size]), peer)
+
+
+def test_bench_client_reads_a_server_that_echoes_the_request_header():
+    srv = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    srv.bind(("127.0.0.1", 0))
+    th = threading.Thread(target=_echo_server, args=(srv, [5, 6, 7, 8], 1), daemon=True)
+    th.start()
+    client = EasyIpClient("127.0.0.1", srv.getsockname()[1], timeout_s=2.0)
+    try:
+        assert client.read(TYPE_FLAG, 0, 4) == [5, 6, 7, 8]
+    finally:
+        client.close()
+        th.join(2.0)
+        srv.close()
+
+
+def test_bench_client_reads_the_emulator():
+    m = Memory()
+    m.write_words("O", 128, [1, 2, 3, 4])
+    server = EasyIpServer(m, "127.0.0.1", 0)
+    client = EasyIpClient("127.0.0.1", server.port, timeout_s=2.0)
+    th = threading.Thread(target=lambda: [server.serve_pending() or __import__("time").sleep(0.01)
+                                          for _ in range(100)], daemon=True)
+    th.start()
+    try:
+        assert client.read(TYPE_OUTPUT, 128, 4) == [1, 2, 3, 4]
+    finally:
+        th.join(3.0)
+        client.close()
+        server.close()
+
+
+def _flood(port: int, on, stop, sent) -> None:
+    """Another process: while ``on`` is set, bursts of 1000 EasyIP read requests, 10 ms apart.
+
+    A burst takes the server about 20 ms to answer, far more than a 2 ms scan; the pauses leave
+    the two-core test machine a core to scan on, so what is measured is the server's bound, not CPU
+    starvation by the flooding process.
+    """
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    pkt = request_packet(TYPE_FLAG, 0, 64)
+    n = 0
+    while not stop.is_set():
+        if not on.wait(0.01):
+            continue
+        for _ in range(1000):
+            try:
+                sock.sendto(pkt, ("127.0.0.1", port))
+                n += 1
+            except OSError:
+                pass
+        sent.value = n
+        time.sleep(0.01)
+
+
+def test_a_flood_of_read_requests_does_not_stop_the_scans():
+    """Another process floods the EasyIP port with requests: the scan rate stays >= 90 % of what the
+    same loop does on this machine without the flood. Quiet and flooded stretches alternate, so a
+    shared machine's background load falls on both alike; before the bound a flood stopped the
+    scans (with this flooder, 296 against 500 scans/s here)."""
+    station = Station.from_file(APPENDIX_C)
+    server = EasyIpServer(station.memory, "127.0.0.1", 0)
+    period_s = 0.002
+    ctx = multiprocessing.get_context("fork")
+    on, stop, sent = ctx.Event(), ctx.Event(), ctx.Value("q", 0)
+    proc = ctx.Process(target=_flood, args=(server.port, on, stop, sent), daemon=True)
+    proc.start()
+    quiet = flooded = 0
+    try:
+        for _ in range(4):
+            on.clear()
+            loop = RealtimeLoop(station.scan, period_s, [server])
+            loop.run(0.5)
+            quiet += loop.stats.scans
+            on.set()
+            loop = RealtimeLoop(station.scan, period_s, [server])
+            loop.run(0.75)
+            flooded += loop.stats.scans
+    finally:
+        stop.set()
+        on.set()
+        proc.join(5.0)
+        server.close()
+    rate_quiet, rate_flood = quiet / 2.0, flooded / 3.0
+    assert sent.value > 10_000, sent.value                       # it really was a flood
+    assert rate_flood >= 0.9 * rate_quiet, (rate_flood, rate_quiet)
+    assert rate_flood >= 0.5 / period_s, rate_flood              # and not a machine that cannot scan at all
+    assert server.stats.requests > 5_000 and server.stats.deferred_calls > 0, server.stats
