@@ -126,10 +126,11 @@ def mechanical_energy(load: LoadCase, platform_joints_m: np.ndarray, gravity_m_s
 
 def point_load(mass_kg: float, gravity_m_s2: float, joint_stiffness_n_m: float, joint_damping_n_s_m: float,
                stroke_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """(parameters, state) of a point mass [kg] on leg 0 alone, resting at ``stroke_m`` [m].
+    """(parameters, state) of a point mass [kg] moving in heave only, resting at ``stroke_m`` [m].
 
-    For one axis on a test stand (e.g. Table 3-1's 25 kg) instead of the platform: the mass
-    moves in heave only, carried by the first piston's joint.
+    For ONE axis on a test stand (e.g. Table 3-1's 25 kg) instead of the platform: use it with
+    one-row P, S arrays. Every row of J is [1, 0, 0], so with three rows all three pistons would
+    carry the mass together.
     """
     bp = np.zeros(N_BP)
     bp[BP_MINV] = 1.0 / mass_kg

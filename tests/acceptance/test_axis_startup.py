@@ -39,7 +39,7 @@ def test_target_beyond_software_limit_refused(repo):
     assert ax.status_word & (1 << F.S_WARN)
     assert not ax.status_word & (1 << F.S_FAULT)
     assert abs(tr.target_m[:, 0] - 0.010).max() < 1e-9          # the target never changed
-    assert abs(tr.actual_m[:, 0] - x0).max() <= 2e-5           # nothing moved (one encoder count)
+    assert abs(tr.actual_m[:, 0] - x0).max() <= 2e-5           # nothing moved (two encoder counts of 0.01 mm)
 
 
 def test_target_beyond_software_limit_fault_mode(repo):

@@ -1,7 +1,7 @@
 """Step responses with the platform attached and empty (seed 3.2, Figs 3-9..3-11), through the PLC.
 
 Axis 1 through the as-built Appendix C (the rear legs unpowered on their stops); axes 2 and 3
-through three_axis.awl with the other two axes holding 10 mm under position control.
+through three_axis.awl with the other two axes holding the start stroke under position control.
 """
 from __future__ import annotations
 
