@@ -6,7 +6,8 @@ error against the CMAX's internal nominal profile (RMS, p95, max, judged); Table
 commanded and actual motion; software end positions never crossed and
 end stops never hit; faults. For the run: frames sent, received, lost and refused by the PLC
 window, and that the counts add up. For the rear pair, when both are driven: growth of the
-antiphase tracking error in 1 s windows (raw, detrended peak-to-peak), the seed's 6.2 finding.
+antiphase tracking error beyond what the commanded motion explains (hil.acceptance.antiphase),
+the seed's 6.2 finding.
 """
 from __future__ import annotations
 
@@ -17,12 +18,12 @@ from ..bench import FRAME_S, BenchRun
 from . import signals
 from .freeze import freeze_finding, frozen_in_run, live_mask
 from .measurement import SEED_LIMITS, Measurement, TestResult
-from .rear_pair import GROWTH_MIN_MM, antiphase_growth, is_unstable
+from .antiphase import antiphase
 
 P95_LIMIT_MM = 2.0
 SRC_P95 = "issue 4: 2-DOF DR2 lap PASSes with p95 tracking error under 2 mm"
-SRC_OSC = ("seed 6.2 / issue 8: rear pair unstable = the 1 s peak-to-peak of its antiphase error at least "
-           "doubles over 3 s or more and reaches 10 mm")
+SRC_OSC = ("seed 6.2 / issue 8: rear pair unstable = the 1 s peak-to-peak of its antiphase error, beyond what "
+           "the commanded motion explains, at least doubles over 3 s or more and reaches 10 mm")
 SRC_COUNTS = "issue 4: frames sent = received + lost"
 SRC_FROZEN = "issue 8: a platform whose setpoints stop while frames keep arriving is frozen, whatever it tracks"
 SRC_STOPS = "seed 3.1: DNCI 250 mm stroke; end stops must never be hit"
@@ -122,24 +123,17 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         e3 = np.where(both, rec["a3.actual_mm"][sel] - rec["a3.nominal_mm"][sel], np.nan)
         for k, e in ((2, e2), (3, e3)):
             res.measure(f"a{k}.rear_tracking_rms_mm", float(np.sqrt(np.nanmean(e ** 2))), "mm", informational=True)
-        og = antiphase_growth(t[sel], e2, e3)
-        res.measure("rear.antiphase_p2p_max_mm", og.max_p2p, "mm", informational=True,
-                    description="raw detrended peak-to-peak of (e2 - e3) / 2 per 1 s window")
-        res.measure("rear.antiphase_growth", og.growth, "1", informational=True,
-                    description=f"largest sustained growth factor of the window p2p, over {og.growth_duration_s:g} s")
-        res.measure("rear.antiphase_growth_from_mm", og.growth_p2p_start, "mm", informational=True)
-        res.measure("rear.antiphase_growth_to_mm", og.growth_p2p_end, "mm", informational=True)
-        res.measure("rear.antiphase_growth_start_s", og.growth_t_start - run.lap_start_s, "s", informational=True,
-                    description="lap time of the first window of the growth episode")
-        res.measure("rear.antiphase_growth_duration_s", og.growth_duration_s, "s", informational=True)
-        big = np.flatnonzero((og.window_t >= og.growth_t_start) & (og.window_p2p >= GROWTH_MIN_MM))
-        res.measure("rear.antiphase_10mm_at_s", float(og.window_t[big[0]]) - run.lap_start_s if big.size else np.nan,
-                    "s", informational=True, description="lap time of the first 1 s window of the growth episode "
-                    "at or above 10 mm peak-to-peak")
-        t_ep = og.growth_t_start
-        freq = signals.oscillation(t[sel], np.nan_to_num(0.5 * (e2 - e3)), t_ep, t_ep + og.growth_duration_s
-                                   + og.window_s).freq_hz
-        res.measure("rear.antiphase_freq_hz", freq, "Hz", informational=True,
-                    description="dominant frequency of the antiphase error over the growth episode")
-        res.measure("rear.antiphase_growing", float(is_unstable(og)), "1", 0, 0, SRC_OSC)
+        ap = antiphase(t[sel], e2, e3, rec["a2.stroke_cmd_mm"][sel], rec["a3.stroke_cmd_mm"][sel])
+        res.measure("rear.antiphase_p2p_max_mm", float(np.nanmax(ap.error_p2p)), "mm", informational=True,
+                    description="largest raw detrended 1 s peak-to-peak of (e2 - e3) / 2")
+        res.measure("rear.antiphase_unexplained_max_mm", ap.max_mm, "mm", informational=True,
+                    description="largest window p2p above twice the commanded antiphase p2p of that window")
+        res.measure("rear.antiphase_from_mm", ap.from_mm, "mm", informational=True)
+        res.measure("rear.antiphase_from_s", ap.from_s - run.lap_start_s, "s", informational=True,
+                    description="lap time of the window the growth is measured from")
+        res.measure("rear.antiphase_10mm_at_s", ap.reach_s - run.lap_start_s, "s", informational=True,
+                    description="lap time of the first unexplained window at or above 10 mm")
+        res.measure("rear.antiphase_freq_hz", ap.freq_hz, "Hz", informational=True,
+                    description="zero-crossing frequency of the antiphase error around the growth")
+        res.measure("rear.antiphase_unstable", float(ap.unstable), "1", 0, 0, SRC_OSC)
     return res

@@ -44,16 +44,15 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
     run.metadata.update(lap=str(lap), cueing=mode, platform=platform, program=str(program or PROGRAMS[platform]),
                         load_case=rig.load.name, telemetry_counts=dict(stream.counts))
     result = lap_measurements(run, f"live lap {Path(str(lap)).name} ({mode}, {platform})", fault_findings(run, faults))
-    if platform == "3dof" and "rear.antiphase_growing" in {m.name for m in result.measurements}:
-        if result["rear.antiphase_growing"].value:
+    if platform == "3dof" and "rear.antiphase_unstable" in {m.name for m in result.measurements}:
+        if result["rear.antiphase_unstable"].value:
             v = {m.name[5:]: m.value for m in result.measurements if m.name.startswith("rear.")}
             result.metadata["findings"].append(
                 f"rear-pair instability (seed 6.2): the antiphase tracking error (e2 - e3)/2 of actuators 2 and 3, "
-                f"raw peak-to-peak in 1 s windows, grows from {v['antiphase_growth_from_mm']:.1f} mm at "
-                f"{v['antiphase_growth_start_s']:.0f} s (lap time) and reaches 10 mm at "
-                f"{v['antiphase_10mm_at_s']:.0f} s; "
-                f"largest {v['antiphase_p2p_max_mm']:.1f} mm, dominant frequency {v['antiphase_freq_hz']:.2f} Hz "
-                "over the growth episode")
+                f"raw peak-to-peak in 1 s windows, grows from {v['antiphase_from_mm']:.1f} mm at "
+                f"{v['antiphase_from_s']:.0f} s (lap time) to {v['antiphase_unexplained_max_mm']:.1f} mm, passing "
+                f"10 mm at {v['antiphase_10mm_at_s']:.0f} s, more than twice the antiphase motion commanded; "
+                f"zero-crossing frequency {v['antiphase_freq_hz']:.2f} Hz")
     return run, result
 
 

@@ -2,12 +2,10 @@
 
 Seed 6.2: each rear loop tracked alone, and "became unstable" when both moved together. The rear
 pair of three_axis.awl is driven in antiphase roll (front held at 70 mm): a +-amplitude sine
-(the seals keep sliding, as on a lap) or a step that is then held. The antiphase tracking error
-(e2 - e3) / 2 is measured in 1 s windows of raw, detrended peak-to-peak (signals.oscillation_growth).
-
-Coulomb friction holds a small oscillation at rest, so a step that is held decays even where the
-loop and body are unstable; ``friction=False`` removes it to expose the linear behaviour of loop +
-body. ``python -m hil.acceptance.rear_pair`` prints the sweep over roll inertia.
+(the seals keep sliding, as on a lap) or a step that is then held, and judged by
+hil.acceptance.antiphase. Coulomb friction holds a small oscillation at rest, so a held step decays
+even where loop and body are unstable; ``friction=False`` makes the rear seals frictionless to
+expose the linear behaviour of loop + body. ``python -m hil.acceptance.rear_pair`` prints the sweep over roll inertia.
 """
 from __future__ import annotations
 
@@ -23,58 +21,52 @@ from ..axis.measure import drive, start_up
 from ..platform_body import LoadCase, leg_mass_matrix
 from ..rig import DEFAULT_RIG, VirtualRig
 from ..rig_config import RigConfig, load_rig_config
-from . import signals
+from .antiphase import Antiphase, antiphase
 from .step import THREE_AXIS
 
-WINDOW_S = 1.0
-#: a window may dip this much below the previous one inside a growth episode: the steady part of a
-#: noisy limit cycle on the DR2 lap varies by up to ~20 % from window to window
-MAX_DROP = 0.25
-GROWTH_FACTOR, GROWTH_MIN_S, GROWTH_MIN_MM = 2.0, 3.0, 10.0
 NO_FRICTION = {"friction_coulomb": 0.0, "friction_static": 0.0}
+SETTLE_LIMIT_S = 10.0
 
 
 @dataclass(frozen=True)
 class RearMotion:
-    """Antiphase error growth [mm per 1 s window], faults, antiphase modal mass [kg/leg], front error [mm]."""
+    """The antiphase measure of one run, its faults, the antiphase modal mass [kg/leg] and front error [mm]."""
 
-    growth: signals.OscillationGrowth
+    antiphase: Antiphase
     faults: tuple
     antiphase_mass_kg: float
     front_max_mm: float
 
     @property
-    def growing(self) -> bool:
-        """The issue-8 criterion (:func:`is_unstable`)."""
-        return is_unstable(self.growth)
-
-    @property
-    def rate_per_s(self) -> float:
-        """Initial exponential rate [1/s] of the window p2p (least squares of log p2p over the first 4 s)."""
-        p = np.maximum(self.growth.window_p2p[:5], 1e-3)
-        return float(np.polyfit(np.arange(p.size) * self.growth.window_s, np.log(p), 1)[0])
+    def unstable(self) -> bool:
+        """The issue-8 criterion (hil.acceptance.antiphase)."""
+        return self.antiphase.unstable
 
 
-def antiphase_growth(t, e2_mm, e3_mm) -> signals.OscillationGrowth:
-    """Growth of the rear pair's antiphase tracking error (e2 - e3) / 2 [mm] in 1 s windows."""
-    return signals.oscillation_growth(t, 0.5 * (np.asarray(e2_mm) - np.asarray(e3_mm)), WINDOW_S, MAX_DROP)
-
-
-def is_unstable(growth: signals.OscillationGrowth) -> bool:
-    """The issue-8 criterion: the 1 s p2p at least doubles over 3 s or more and reaches 10 mm."""
-    return signals.is_growing(growth, GROWTH_FACTOR, GROWTH_MIN_S, GROWTH_MIN_MM)
+def _rear_without_friction(cfg: RigConfig) -> RigConfig:
+    """A copy with the rear pair's seals frictionless (the front leg keeps its friction)."""
+    out = cfg.with_axis()
+    for i in (1, 2):
+        out.axes[i] = dict(out.axes[i], **NO_FRICTION)
+    return out
 
 
 def rear_motion(cfg: RigConfig, load: LoadCase, motion: str = "sine", amplitude_mm: int = 10,
                 freq_hz: float = 0.25, seconds: float = 15.0, friction: bool = True) -> RearMotion:
-    """Rear pair in antiphase from 70 mm through three_axis.awl: a sine [mm, Hz] or a held step."""
+    """Rear pair in antiphase from 70 mm through three_axis.awl: a sine [mm, Hz] or a step that is held.
+
+    All three axes first stand at 70 mm with motion complete; ``friction=False`` makes the rear
+    pair's seals frictionless (the front keeps its own).
+    """
     if motion not in ("sine", "step"):
         raise ValueError(f"motion must be 'sine' or 'step', got {motion!r}")
-    if not friction:
-        cfg = cfg.with_axis(**NO_FRICTION)
-    rig = VirtualRig(Station.from_file(THREE_AXIS), cfg, "3dof", load)
+    rig = VirtualRig(Station.from_file(THREE_AXIS), cfg if friction else _rear_without_friction(cfg), "3dof", load)
     start_up(rig, 70, axes=(1, 2, 3))
-    drive(rig, lambda t: (70, 70, 70), 2.0, record=False)
+    t_settle = rig.t_s
+    while not rig.ready((1, 2, 3), motion_complete=True) or rig.t_s - t_settle < 1.0:
+        if rig.t_s - t_settle > SETTLE_LIMIT_S:
+            raise TimeoutError(f"the axes did not settle at 70 mm within {SETTLE_LIMIT_S:g} s")
+        drive(rig, lambda t: (70, 70, 70), 0.1, record=False)
     t0 = rig.t_s
 
     def strokes(t: float) -> tuple[int, int, int]:
@@ -83,16 +75,19 @@ def rear_motion(cfg: RigConfig, load: LoadCase, motion: str = "sine", amplitude_
 
     tr = drive(rig, strokes, seconds)
     e = (tr.actual_m - tr.nominal_m) * 1e3
+    c = tr.target_m * 1e3
     m = leg_mass_matrix(load, rig.platform.platform_joints_m)
-    return RearMotion(antiphase_growth(tr.t_s, e[:, 1], e[:, 2]), tuple(a.fault for a in rig.axes),
+    return RearMotion(antiphase(tr.t_s, e[:, 1], e[:, 2], c[:, 1], c[:, 2]), tuple(a.fault for a in rig.axes),
                       float(m[1, 1] - m[1, 2]), float(np.abs(e[:, 0]).max()))
 
 
 def _row(label: str, inertia: float, linear: RearMotion, sliding: RearMotion) -> str:
-    p = sliding.growth.window_p2p
-    return (f"| {label} | {inertia:g} | {linear.antiphase_mass_kg:.0f} | {linear.rate_per_s:+.2f} | "
-            f"{'yes' if linear.growing else 'no'} | {p[0]:.1f} -> {p.max():.1f} | "
-            f"{'yes' if sliding.growing else 'no'} | {sliding.front_max_mm:.2f} |")
+    p = sliding.antiphase.error_p2p
+    faults = ", ".join(sorted({f for f in linear.faults + sliding.faults if f})) or "-"
+    return (f"| {label} | {inertia:g} | {linear.antiphase_mass_kg:.0f} | {linear.antiphase.rate_per_s:+.2f} | "
+            f"{np.nanmax(linear.antiphase.error_p2p):.1f} | {'yes' if linear.unstable else 'no'} | "
+            f"{p[0]:.1f} -> {np.nanmax(p):.1f} | {'yes' if sliding.unstable else 'no'} | "
+            f"{max(linear.front_max_mm, sliding.front_max_mm):.2f} | {faults} |")
 
 
 def main(argv=None) -> None:
@@ -103,15 +98,16 @@ def main(argv=None) -> None:
     ap.add_argument("--inertias", default="4,8,14.5,25,40", help="roll inertias about the CG [kg m^2]")
     args = ap.parse_args(argv)
     cfg = load_rig_config(args.rig)
-    print("| load | roll inertia about the CG [kg m^2] | antiphase mass [kg/leg] | linear rate, friction off [1/s] "
-          "| grows, friction off | +-10 mm 0.25 Hz sine: p2p first -> max [mm] | grows | front max error [mm] |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| load | roll inertia about the CG [kg m^2] | antiphase mass [kg/leg] | 1 mm step, rear frictionless: "
+          "rate [1/s] | max p2p [mm] | unstable | +-10 mm 0.25 Hz sine with friction: p2p first -> max [mm] | "
+          "unstable | front max error [mm] | faults |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name in args.loads.split(","):
         base = cfg.load_case(name)
         extra = [float(v) for v in args.inertias.split(",") if float(v) != base.inertia_roll_kg_m2]
         for inertia in sorted([base.inertia_roll_kg_m2] + extra):
             load = base.with_roll_inertia(inertia)
-            linear = rear_motion(cfg, load, amplitude_mm=1, friction=False)
+            linear = rear_motion(cfg, load, motion="step", amplitude_mm=1, friction=False)
             sliding = rear_motion(cfg, load)
             label = f"{name}{' (case)' if inertia == base.inertia_roll_kg_m2 else ''}"
             print(_row(label, inertia, linear, sliding), flush=True)

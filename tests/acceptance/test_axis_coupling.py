@@ -34,30 +34,32 @@ def test_empty_rig_antiphase_roll_step_decays(repo):
     cfg = load_rig_config(repo / "fixtures/rig.yaml")
     r = rear_motion(cfg, cfg.load_case("empty"), motion="step", seconds=8.0)
     assert r.faults == (None, None, None)
-    assert r.growth.window_p2p[-3:].max() <= 0.5 and not r.growing, r.growth.window_p2p
+    assert np.nanmax(r.antiphase.error_p2p[-3:]) <= 0.5 and not r.unstable, r.antiphase.error_p2p
 
 
-def test_with_a_driver_the_antiphase_mode_is_unstable(repo):
-    """Seed 6.2 from physics, with the unchanged decentralised CMAX law: friction off (it only
-    quenches small amplitudes at rest), a 1 mm antiphase nudge of the rear pair grows with a driver
-    aboard, past 10 mm within seconds, and dies out on the empty rig; the front leg stays fine."""
+def test_with_a_driver_the_antiphase_mode_of_loop_and_body_is_unstable(repo):
+    """The linear behaviour of the unchanged decentralised CMAX law on the body, rear seals frictionless
+    (friction only holds a small oscillation at rest): a 1 mm antiphase step of the rear pair, then
+    held, grows past 10 mm with a driver aboard and dies out on the empty rig; the front stays fine."""
     cfg = load_rig_config(repo / "fixtures/rig.yaml")
-    driver = rear_motion(cfg, cfg.load_case("driver"), amplitude_mm=1, friction=False)
-    empty = rear_motion(cfg, cfg.load_case("empty"), amplitude_mm=1, friction=False)
-    assert driver.growing and driver.rate_per_s > 0.3, driver.growth.window_p2p
-    assert empty.rate_per_s < 0.0 and empty.growth.max_p2p < 1.0, empty.growth.window_p2p
+    driver = rear_motion(cfg, cfg.load_case("driver"), motion="step", amplitude_mm=1, friction=False)
+    empty = rear_motion(cfg, cfg.load_case("empty"), motion="step", amplitude_mm=1, friction=False)
+    assert driver.faults == empty.faults == (None, None, None)
+    assert driver.unstable and driver.antiphase.rate_per_s > 0.3, driver.antiphase.error_p2p
+    assert empty.antiphase.rate_per_s < 0.0 and np.nanmax(empty.antiphase.error_p2p) < 1.0, empty.antiphase
     assert driver.front_max_mm <= 2.0
 
 
 def test_with_a_driver_the_antiphase_error_grows_while_the_pair_slides(repo):
     """+-10 mm antiphase roll at 0.25 Hz with friction: the driver's antiphase error at least doubles
-    and ends up more than twice the empty rig's, which stays at its tracking level."""
+    and ends more than twice the empty rig's, which stays at its tracking level. (It does not reach
+    the 10 mm of the instability criterion in 15 s: README.)"""
     cfg = load_rig_config(repo / "fixtures/rig.yaml")
     driver = rear_motion(cfg, cfg.load_case("driver"))
     empty = rear_motion(cfg, cfg.load_case("empty"))
-    assert driver.growth.max_p2p >= 2.0 * driver.growth.window_p2p[0], driver.growth.window_p2p
-    assert driver.growth.max_p2p >= 2.0 * empty.growth.max_p2p, (driver.growth.window_p2p, empty.growth.window_p2p)
-    assert driver.front_max_mm <= 2.0 and driver.faults == (None, None, None)
+    d, e = driver.antiphase.error_p2p, empty.antiphase.error_p2p
+    assert np.nanmax(d) >= 2.0 * d[0] and np.nanmax(d) >= 2.0 * np.nanmax(e), (d, e)
+    assert driver.front_max_mm <= 2.0 and driver.faults == empty.faults == (None, None, None)
 
 
 def test_partial_2dof_front_sine_tracks(repo):

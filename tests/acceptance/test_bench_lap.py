@@ -56,11 +56,21 @@ def test_dr2_lap_3dof_cueing_rear_pair_grows_front_tracks(dr2_npz, report_dir):
     while axis 1 stays within 2 mm p95 of its nominal."""
     run, result = run_lap(str(dr2_npz), "3dof", "3dof", DEFAULT_RIG, load="driver", progress=False)
     _save(result, run, report_dir, "lap-dr2-3dof-cueing-3dof")
-    assert _value(result, "rear.antiphase_growing").outcome == "FAIL"
-    assert _value(result, "rear.antiphase_growth_to_mm").value >= 10.0
-    assert _value(result, "rear.antiphase_growth_duration_s").value >= 3.0
+    assert _value(result, "rear.antiphase_unstable").outcome == "FAIL"
+    assert _value(result, "rear.antiphase_unexplained_max_mm").value >= 10.0
+    assert _value(result, "rear.antiphase_10mm_at_s").value - _value(result, "rear.antiphase_from_s").value >= 3.0
+    assert 0.5 <= _value(result, "rear.antiphase_freq_hz").value <= 3.0
     assert _value(result, "a1.tracking_p95_mm").value <= 2.0
     assert any("rear-pair instability" in f for f in result.metadata["findings"])
+
+
+def test_dr2_lap_3dof_cueing_empty_rig_is_stable(dr2_npz, report_dir):
+    """The same lap without a driver: the rear pair's antiphase error stays small (validation)."""
+    run, result = run_lap(str(dr2_npz), "3dof", "3dof", DEFAULT_RIG, load="empty", progress=False)
+    _save(result, run, report_dir, "lap-dr2-3dof-cueing-3dof-empty")
+    assert _value(result, "rear.antiphase_unstable").outcome == "PASS"
+    assert _value(result, "rear.antiphase_p2p_max_mm").value < 5.0
+    assert not any("rear-pair instability" in f for f in result.metadata["findings"])
 
 
 def test_dr2_lap_3dof_shows_rear_pair_instability(dr2_npz, report_dir):
@@ -68,9 +78,9 @@ def test_dr2_lap_3dof_shows_rear_pair_instability(dr2_npz, report_dir):
     _save(result, run, report_dir, "lap-dr2-3dof")
     assert run.recording.t[-1] - run.lap_start_s > 195.0, "the run completes, it does not hang"
     # seed 6.2, with a driver aboard (load case `driver`): the rear pair's antiphase error grows
-    growing = _value(result, "rear.antiphase_growing")
-    assert growing.outcome == "FAIL", [(m.name, m.value) for m in result.measurements if m.name.startswith("rear.")]
-    assert _value(result, "rear.antiphase_p2p_max_mm").value >= 10.0
+    unstable = _value(result, "rear.antiphase_unstable")
+    assert unstable.outcome == "FAIL", [(m.name, m.value) for m in result.measurements if m.name.startswith("rear.")]
+    assert _value(result, "rear.antiphase_unexplained_max_mm").value >= 10.0
     # as built, after the rear timeout P4 STEP 0 waits for ACK on all three: a frozen platform
     assert _value(result, "frozen_s").outcome == "FAIL"
     frozen = [f for f in result.metadata["findings"] if f.startswith("frozen platform")]
