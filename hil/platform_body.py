@@ -105,11 +105,18 @@ def body_params(load: LoadCase, platform_joints_m: np.ndarray, gravity_m_s2: flo
 
 def resting_state(load: LoadCase, platform_joints_m: np.ndarray, gravity_m_s2: float,
                   joint_stiffness_n_m: float, strokes_m: np.ndarray) -> np.ndarray:
-    """Body state (layout B_*) at rest on pistons at ``strokes_m`` [m], joints statically compressed."""
-    f = static_leg_forces(load, platform_joints_m, gravity_m_s2)
-    d = np.asarray(strokes_m, dtype=float) - f / joint_stiffness_n_m
+    """Body state (layout B_*) in static equilibrium on pistons held at ``strokes_m`` [m].
+
+    Solves k J^T (x - J q) + Q_g(q) = 0 with the gravity stiffness of the raised centre of
+    gravity: (k J^T J - m g h diag(0, 1, 1)) q = k J^T x + Q_g0.
+    """
+    j = leg_jacobian(platform_joints_m)
+    k = joint_stiffness_n_m
+    mgh = load.mass_kg * gravity_m_s2 * load.cg_m[2]
+    a = k * j.T @ j - mgh * np.diag([0.0, 1.0, 1.0])
     b = np.zeros(N_B)
-    b[B_Q:B_Q + 3] = np.linalg.solve(leg_jacobian(platform_joints_m), d)
+    rhs = k * j.T @ np.asarray(strokes_m, dtype=float) + gravity_force(load, gravity_m_s2)
+    b[B_Q:B_Q + 3] = np.linalg.solve(a, rhs)
     return b
 
 

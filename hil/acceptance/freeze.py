@@ -133,10 +133,13 @@ def _axis_intervals(recording: Recorder, k: int, arrive: np.ndarray, min_s: floa
     first = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]])
     last = np.r_[first[1:] - 1, bad.size - 1]
     out = []
+    arrived = np.flatnonzero(arrive)
     for f, g in zip(first, last, strict=True):
         if t[bad[g]] - t[bad[f]] > min_s:   # not one scan of the program's latency
             to_end = seg[f] >= writes.size
-            out.append((int(bad[f]), n - 1 if to_end else int(writes[seg[f]]), bool(to_end)))
+            # a freeze to the end lasts while frames arrive, not into the settling after the last one
+            end = int(arrived[-1]) if to_end and arrived.size else (n - 1 if to_end else int(writes[seg[f]]))
+            out.append((int(bad[f]), max(end, int(bad[g])), bool(to_end)))
     return out
 
 
@@ -170,7 +173,8 @@ def stalled_programs(recording: Recorder, i0: int, i1: int, live: np.ndarray) ->
 
 
 def last_fault(recording: Recorder, i: int) -> FaultEdge | None:
-    """The last rising edge of the FAULT bit of any axis at or before sample ``i``, or None."""
+    """The last rising edge of the FAULT bit, at or before sample ``i``, of an axis whose FAULT is
+    still set at ``i`` (a fault cleared before the freeze did not cause it), or None."""
     t = recording.t
     codes = recording.metadata.get("fault_codes") or [None, *FAULTS]
     best: FaultEdge | None = None
@@ -181,7 +185,7 @@ def last_fault(recording: Recorder, i: int) -> FaultEdge | None:
         k = int(m.group(1))
         f = bit(recording[name][:i + 1], S_FAULT)
         edges = np.flatnonzero(f[1:] & ~f[:-1]) + 1
-        if not edges.size or (best is not None and t[edges[-1]] <= best.t_s):
+        if not edges.size or not f[-1] or (best is not None and t[edges[-1]] <= best.t_s):
             continue
         j = int(edges[-1])
         fc = recording.get(f"a{k}.fault_code")
@@ -228,7 +232,8 @@ def live_mask(recording: Recorder, frozen, axes) -> dict[int, np.ndarray]:
         m = np.ones(t.size, dtype=bool)
         for f in frozen:
             if f.axis == k:
-                m &= ~((t >= f.t_start_s) & ((t <= f.t_end_s) if f.to_end else (t < f.t_end_s)))
+                # a freeze to the end is never lifted: no setpoint is live after the frames stop either
+                m &= ~((t >= f.t_start_s) & (True if f.to_end else (t < f.t_end_s)))
         out[k] = m
     return out
 

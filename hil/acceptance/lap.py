@@ -65,8 +65,8 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
     if frozen:
         res.metadata["findings"].append(freeze_finding(frozen, run.lap_start_s))
     any_frozen = np.zeros(t.size, dtype=bool)
-    for k in run.driven_axes:
-        any_frozen |= ~live_setpoints[k]
+    for f in frozen:       # while frames kept arriving (a freeze to the end stops with the frames)
+        any_frozen |= (t >= f.t_start_s) & (t <= f.t_end_s)
     res.measure("frozen_s", float(np.count_nonzero(any_frozen & sel)) * run.metadata["scan_s"], "s", None, 0.0,
                 SRC_FROZEN, description="time during which setpoints stopped reaching a driven axis while frames "
                 "kept arriving")

@@ -39,7 +39,8 @@ def test_encoder_fault_on_axis_3_freezes_all_three_axes_at_p4_step_0(repo, repor
     assert sorted(f.axis for f in frozen) == [1, 2, 3], frozen
     lap_end = run.recording.t[-1] - run.lap_start_s
     for f in frozen:
-        assert f.to_end and f.lap_t_end_s == pytest.approx(lap_end)
+        # to the end of the frames (the last is sent just before 14 s), not into the settling after them
+        assert f.to_end and 14.0 - 0.02 <= f.lap_t_end_s <= 14.0 + 0.1 + 0.01 < lap_end
         # the first frame after the fault whose byte differs from the stale word shows it
         assert FAULT_AT_S <= f.lap_t_start_s < lap_end - 2.0
         assert f.frames_received > 100                                   # frames kept arriving

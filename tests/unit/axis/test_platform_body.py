@@ -6,7 +6,7 @@ import pytest
 
 from hil.axis import layout as L
 from hil.axis.axis import initial_state, param_row
-from hil.axis.integrator import physics_only
+from hil.axis.integrator import joint_forces, physics_only
 from hil.platform_body import (
     B_QD, LoadCase, body_params, leg_jacobian, leg_mass_matrix, mass_matrix, mechanical_energy, resting_state,
     static_leg_forces,
@@ -116,3 +116,44 @@ def test_free_oscillation_keeps_its_energy(repo):
     half, _, _ = _free_oscillation(repo, 5e-5)
     assert np.abs(half).max() == pytest.approx(0.5 * np.abs(err).max(), rel=0.15)
     assert np.abs(err).max() <= 0.5 * kinetic0
+
+
+def test_leg_mass_matrix_with_an_offset_raised_centre_of_gravity_by_hand():
+    # x_c 0.1, y_c 0.03, h 0.3, m 100, I_xx 2, I_yy 5. Front leg alone: the body pivots on the rear
+    # joints, CG vertical speed (0.5 + x_c) d', pitch rate d' => m (0.6)^2 + I_yy + m h^2 = 36 + 5 + 9.
+    # One rear leg alone (column (1/4, 1/0.3, 1/2)): CG vertical speed (0.25 + y_c/0.3 - x_c/2) d'
+    # = 0.3 d' => 100 * 0.09 + (I_xx + m h^2)/0.09 + (I_yy + m h^2)/4 = 9 + 122.22 + 3.5.
+    load = LoadCase("hand", 100.0, 2.0, 5.0, (0.1, 0.03, 0.3))
+    m = leg_mass_matrix(load, JOINTS)
+    assert m[0, 0] == pytest.approx(50.0)
+    assert m[1, 1] == pytest.approx(9.0 + 11.0 / 0.09 + 3.5)
+
+
+def test_gravity_torque_of_a_raised_centre_of_gravity_tips_the_body_over():
+    """Pistons held level, body rolled by phi: roll acceleration by hand (y_c = x_c = 0, no damping)
+    = (-2 k 0.15^2 phi + m g h phi) / (I_xx + m h^2). With k = 1e4 N/m the joints give 450 phi N m
+    and gravity +490.5 phi: the top-heavy body falls further (positive), a sign error would not."""
+    load = LoadCase("top-heavy", 100.0, 3.0, 3.0, (0.0, 0.0, 0.5))
+    g, k, phi = 9.81, 1.0e4, 0.01
+    bp = body_params(load, JOINTS, g, k, 0.0)
+    S = np.zeros((3, L.N_S))
+    b = np.zeros(6)
+    b[1] = phi
+    acc = joint_forces(S, b, bp)
+    expected = (-2 * k * 0.15 ** 2 * phi + 100.0 * g * 0.5 * phi) / (3.0 + 100.0 * 0.25)
+    assert acc[1] == pytest.approx(expected, rel=1e-9) and acc[1] > 0
+    assert acc[0] == pytest.approx(-g)      # heave: gravity only (the roll moves no joint on average)
+
+
+def test_a_body_at_rest_on_held_pistons_stays_at_rest(repo):
+    """resting_state is the equilibrium, tilt and raised centre of gravity included: 1 s on clamped
+    pistons at 0 / 70 / 70 mm (the partial 2-DOF start, pitched 0.07 rad) moves it by < 1 micrometre."""
+    cfg = load_rig_config(repo / "fixtures/rig.yaml")
+    load, g, k = cfg.load_case("driver"), cfg.environment["gravity"], cfg.platform["joint_stiffness"]
+    P = np.array([param_row(a, cfg.environment, clamped=True) for a in cfg.axes])
+    x0 = np.array([0.0, 0.070, 0.070])
+    S = np.array([initial_state(p, x)[0] for p, x in zip(P, x0)])
+    b = resting_state(load, JOINTS, g, k, x0)
+    q0 = b[:3].copy()
+    physics_only(P, S, b, body_params(load, JOINTS, g, k, cfg.platform["joint_damping"]), 10_000, 1e-4)
+    assert np.abs(b[:3] - q0).max() < 1e-6 and np.abs(b[3:]).max() < 1e-5, (b, q0)

@@ -113,7 +113,8 @@ def test_one_scan_of_latency_is_not_frozen_but_min_s_is_the_limit():
 def test_a_real_freeze_to_the_end():
     rec = _recording(_strokes(_sine, 10.0), stall_s=4.0)
     (f,) = frozen_intervals(rec, (1,), lap_start_s=1.0)
-    assert f.axis == 1 and f.to_end and f.t_end_s == rec.t[-1]
+    # to the end of the frames (the last one arrives at ~10 s), not into the settling after them
+    assert f.axis == 1 and f.to_end and 10.0 - FRAME_S <= f.t_end_s <= 10.0 + 0.1 + SCAN_S < rec.t[-1]
     # the rounded sine moves by 0.5 mm a frame here: its byte changes every second frame
     assert 4.0 <= f.t_start_s <= 4.0 + 2 * FRAME_S + SCAN_S
     assert f.lap_t_start_s == pytest.approx(f.t_start_s - 1.0)
