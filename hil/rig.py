@@ -36,7 +36,7 @@ class RigState:
     valve_cmd: np.ndarray       # controller output [-1, 1]
     mode: np.ndarray            # 0 off, 1 position control, 2 holding force, 3 homing
     switches: np.ndarray        # cumulated position <-> holding-force switches
-    coupling_n: np.ndarray      # joint force of the platform body on each piston [N]
+    joint_force_n: np.ndarray   # joint force of the platform body on each piston [N]
     status_word: np.ndarray     # SCON | SPOS << 8 last answered to the PLC
     setpoint_word: np.ndarray   # OW130 / OW134 / OW138 as the PLC wrote them (low 16 bits)
     body: np.ndarray            # platform heave [m], roll, pitch [rad] and their rates

@@ -2,15 +2,15 @@
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from plc_emulator.config_errors import yaml_error
 
-from .platform_body import LoadCase
+from .platform_body import LoadCase, leg_jacobian, mass_matrix, static_leg_forces
 
 #: unit name in the YAML -> factor to SI
 UNIT_TO_SI = {
@@ -146,8 +146,12 @@ def _finite(c) -> bool:
 
 def _points(path: str, key: str, raw, n: int) -> list:
     """n [x, y, z] points in m (n = 0: one point) from a {value, unit: m, source} entry."""
-    if not isinstance(raw, dict) or raw.get("unit") != "m" or not str(raw.get("source", "")).strip():
-        raise RigConfigError(f"{path}: {key}: missing key, unit not 'm' or no source")
+    if not isinstance(raw, dict) or "value" not in raw:
+        raise RigConfigError(f"{path}: {key}: expected {{value, unit, source}}, got {_short(raw)}")
+    if raw.get("unit") != "m":
+        raise RigConfigError(f"{path}: {key}: unit must be 'm', got {_short(raw.get('unit'))}")
+    if not str(raw.get("source", "")).strip():
+        raise RigConfigError(f"{path}: {key}: missing source")
     pts = raw.get("value")
     rows = [pts] if n == 0 else pts
     ok = (isinstance(rows, list) and len(rows) == max(n, 1)
@@ -159,7 +163,25 @@ def _points(path: str, key: str, raw, n: int) -> list:
     return out[0] if n == 0 else out
 
 
-def _load_cases(path: str, raw) -> dict[str, LoadCase]:
+def _short(value, limit: int = 60) -> str:
+    """repr of a user value, truncated (a config value is never printed whole)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _check_load(path: str, key: str, case: LoadCase, joints: list, gravity: float) -> None:
+    """A load case the body can carry: a positive-definite mass matrix, every leg in compression."""
+    if np.linalg.eigvalsh(mass_matrix(case)).min() <= 1e-9:
+        raise RigConfigError(f"{path}: {key}.inertia_roll: the mass matrix is singular (give the roll and "
+                             "pitch inertia, or a centre of gravity above the joints)")
+    forces = static_leg_forces(case, np.array(joints), gravity)
+    if forces.min() <= 0.0:
+        leg = int(np.argmin(forces)) + 1
+        raise RigConfigError(f"{path}: {key}.cg: {list(case.cg_m)} lies outside the triangle of the platform "
+                             f"joints (leg {leg} would carry {forces.min():.0f} N, pulling)")
+
+
+def _load_cases(path: str, raw, joints: list, gravity: float) -> dict[str, LoadCase]:
     """The named mass-property cases; `empty` and `driver` must be there."""
     if not isinstance(raw, dict):
         raise RigConfigError(f"{path}: load_cases: missing section")
@@ -177,6 +199,7 @@ def _load_cases(path: str, raw) -> dict[str, LoadCase]:
             raise RigConfigError(f"{path}: {key}.cg: {cg} outside x, y in [-2, 2] m and height in [0, 3] m")
         out[str(name)] = LoadCase(str(name), scalars["mass"], scalars["inertia_roll"],
                                   scalars["inertia_pitch"], tuple(cg))
+        _check_load(path, key, out[str(name)], joints, gravity)
     return out
 
 
@@ -211,7 +234,10 @@ def load_rig_config(path: str | Path = "fixtures/rig.yaml") -> RigConfig:
     platform: dict[str, object] = _section(path, {"platform": scalars}, "platform", PLATFORM_SCALAR)
     for key in PLATFORM_POINTS:
         platform[key] = _points(path, f"platform.{key}", plat_raw.get(key), 3)
-    load_cases = _load_cases(path, data.get("load_cases"))
+    if abs(np.linalg.det(leg_jacobian(np.array(platform["platform_joints"])))) < 1e-6:
+        raise RigConfigError(f"{path}: platform.platform_joints: the three joints are in a line; they must "
+                             "span a triangle")
+    load_cases = _load_cases(path, data.get("load_cases"), platform["platform_joints"], env["gravity"])
     if clocks["control_cycle"] < clocks["physics_substep"] - 1e-15:
         raise RigConfigError(f"{path}: clocks.physics_substep: longer than control_cycle")
     return RigConfig(path, clocks, env, axes, platform, load_cases=load_cases)

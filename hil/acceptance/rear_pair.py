@@ -23,6 +23,7 @@ from ..rig import DEFAULT_RIG, VirtualRig
 from ..rig_config import RigConfig, load_rig_config
 from .antiphase import Antiphase, antiphase
 from .step import THREE_AXIS
+from .tool import tool_main
 
 NO_FRICTION = {"friction_coulomb": 0.0, "friction_static": 0.0}
 SETTLE_LIMIT_S = 10.0
@@ -90,6 +91,7 @@ def _row(label: str, inertia: float, linear: RearMotion, sliding: RearMotion) ->
             f"{max(linear.front_max_mm, sliding.front_max_mm):.2f} | {faults} |")
 
 
+@tool_main
 def main(argv=None) -> None:
     """Print the roll-inertia sweep as a markdown table."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -98,12 +100,12 @@ def main(argv=None) -> None:
     ap.add_argument("--inertias", default="4,8,14.5,25,40", help="roll inertias about the CG [kg m^2]")
     args = ap.parse_args(argv)
     cfg = load_rig_config(args.rig)
+    bases = [cfg.load_case(name) for name in args.loads.split(",")]     # bad input before any output
     print("| load | roll inertia about the CG [kg m^2] | antiphase mass [kg/leg] | 1 mm step, rear frictionless: "
           "rate [1/s] | max p2p [mm] | unstable | +-10 mm 0.25 Hz sine with friction: p2p first -> max [mm] | "
           "unstable | front max error [mm] | faults |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for name in args.loads.split(","):
-        base = cfg.load_case(name)
+    for name, base in zip(args.loads.split(","), bases):
         extra = [float(v) for v in args.inertias.split(",") if float(v) != base.inertia_roll_kg_m2]
         for inertia in sorted([base.inertia_roll_kg_m2] + extra):
             load = base.with_roll_inertia(inertia)

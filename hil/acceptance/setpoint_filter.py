@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import argparse
 
+from ..cueing.telemetry import load_lap
 from ..rig import DEFAULT_RIG
+from ..rig_config import load_rig_config
 from .lap_run import run_lap
 from .step import run_step
+from .tool import tool_main
 
 FILTER_TIMES_S = (0.0, 0.05, 0.10, 0.17)
 
@@ -30,12 +33,15 @@ def tradeoff_row(lap: str, tau_s: float, rig_yaml=DEFAULT_RIG) -> dict[str, floa
             "lap": lap_res.outcome}
 
 
+@tool_main
 def main(argv=None) -> None:
     """Print the trade-off table (markdown)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("lap", help="a lap (e.g. the DR2 .npz, or 'synthetic')")
     ap.add_argument("--rig", default=str(DEFAULT_RIG))
     args = ap.parse_args(argv)
+    load_rig_config(args.rig)
+    load_lap(args.lap)                          # bad input before any output
     print("| PT2 time constant [s] | step 10->70: into 1 mm band [s] | overshoot [mm] | max tracking [mm] | step "
           "| 2-DOF lap: lag behind the frame [s] | p95 after lag [mm] | p95 vs CMAX nominal [mm] | lap |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -70,3 +70,23 @@ def test_load_cases_are_read_and_checked(tmp_path, repo):
     p = _write(tmp_path, repo, lambda d: d["load_cases"]["empty"]["mass"].update(value=-3))
     with pytest.raises(RigConfigError, match=r"load_cases\.empty\.mass: -3 kg outside"):
         load_rig_config(p)
+
+
+def test_load_cases_the_body_cannot_carry_are_refused(tmp_path, repo):
+    def zero_inertia(d):
+        case = d["load_cases"]["empty"]
+        case["inertia_roll"]["value"] = 0
+        case["cg"]["value"] = [-0.15, 0.0, 0.0]
+    p = _write(tmp_path, repo, zero_inertia)
+    with pytest.raises(RigConfigError, match=r"load_cases\.empty\.inertia_roll: the mass matrix is singular"):
+        load_rig_config(p)
+    p = _write(tmp_path, repo, lambda d: d["load_cases"]["driver"]["cg"].update(value=[-0.2, 0.3, 0.4]))
+    with pytest.raises(RigConfigError, match=r"load_cases\.driver\.cg: .* outside the triangle .*leg 3 would carry"):
+        load_rig_config(p)
+    p = _write(tmp_path, repo, lambda d: d["load_cases"]["empty"]["cg"].update(unit="mm"))
+    with pytest.raises(RigConfigError, match=r"load_cases\.empty\.cg: unit must be 'm', got 'mm'"):
+        load_rig_config(p)
+    p = _write(tmp_path, repo, lambda d: d["platform"]["platform_joints"].update(
+        value=[[0.5, 0.0, 0.0], [0.0, 0.0, 0.0], [-0.5, 0.0, 0.0]]))
+    with pytest.raises(RigConfigError, match=r"platform\.platform_joints: the three joints are in a line"):
+        load_rig_config(p)

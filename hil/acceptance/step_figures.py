@@ -1,4 +1,4 @@
-"""Measure the step figures docs/axis.md reports: `python -m hil.axis.figures [--rig ...] [--load empty]`.
+"""The step figures the README and docs/axis.md report: `python -m hil.acceptance.step_figures [--load CASE]`.
 
 The rear pair moving together is measured by `python -m hil.acceptance.rear_pair`.
 """
@@ -8,19 +8,23 @@ import argparse
 import time
 from pathlib import Path
 
-from ..acceptance.step import APPENDIX_C, run_step
+from ..axis.measure import drive, start_up
 from ..rig import VirtualRig
-from .measure import drive, start_up
+from ..rig_config import load_rig_config
+from .step import APPENDIX_C, run_step
+from .tool import tool_main
 
 REPO = Path(__file__).resolve().parents[2]
 
 
+@tool_main
 def main(argv=None) -> None:
     """Print the measured figures as markdown tables."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--rig", default=str(REPO / "fixtures" / "rig.yaml"))
     ap.add_argument("--load", default="empty")
     args = ap.parse_args(argv)
+    load_rig_config(args.rig).load_case(args.load)     # bad input: one line, before any run
     print("| step | axis | time into 1 mm band [s] | final error [mm] | max tracking error [mm] | overshoot [mm] |")
     print("|---|---|---|---|---|---|")
     for s_from, s_to in ((10, 70), (70, 10)):
