@@ -16,6 +16,7 @@ from operator import itemgetter
 import numpy as np
 
 from .axis import layout as L
+from .platform_body import N_B
 from .axis.cmax import FAULTS
 from .cueing.frame import FrameLayout, load_layout
 from .recorder import Recorder, bench_channels
@@ -116,6 +117,7 @@ class _Tape:
         self.n = 0
         self.S = np.zeros((n, 3, L.N_S))
         self.C = np.zeros((n, 3, L.N_C))
+        self.B = np.zeros((n, N_B))   # the platform body: heave, roll, pitch and their rates
         self.rows: list[tuple] = []   # ROW_FIELDS
         self.programs: tuple[int, ...] = ()   # the loaded program's Pn, bound on the first add
         self.steps: list[tuple] = []          # Cpu.step of each of programs
@@ -136,7 +138,7 @@ class _Tape:
         else:   # itemgetter of one index gives a bare value, of none is an error
             self._pick = lambda xs, ps=self.programs: tuple(xs[n] for n in ps)
 
-    def add(self, S, C, row: tuple, cpu, axes) -> None:
+    def add(self, S, C, B, row: tuple, cpu, axes) -> None:
         """One scan: the state arrays, ``row`` (ROW_FIELDS), each program's step and the axes' fault codes."""
         if self._pick is None:
             self._bind(cpu)
@@ -144,8 +146,10 @@ class _Tape:
         if n == len(self.S):
             self.S = np.concatenate([self.S, np.zeros_like(self.S)])
             self.C = np.concatenate([self.C, np.zeros_like(self.C)])
+            self.B = np.concatenate([self.B, np.zeros_like(self.B)])
         self.S[n] = S
         self.C[n] = C
+        self.B[n] = B
         self.rows.append(row)
         self.steps.append(self._pick(cpu.step))
         self.active.append(self._pick(cpu.active))
@@ -260,7 +264,7 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
         rig.step_scan()
         # record
         ax = rig.axes
-        tape.add(rig.S, rig.C, (rig.t_s, R[106], R[107], R[108], O[sp[0]], O[sp[1]], O[sp[2]], ax[0].status_word,
+        tape.add(rig.S, rig.C, rig.B, (rig.t_s, R[106], R[107], R[108], O[sp[0]], O[sp[1]], O[sp[2]], ax[0].status_word,
                                 ax[1].status_word, ax[2].status_word, *cmd, *pose, receiver.stats.received,
                                 n_refused, lap_idx), rig.station.cpu, ax)
         if progress and rt - last_report >= 1.0:
@@ -294,6 +298,7 @@ def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
     extra = {f"a{k}.{name}": u for k in (1, 2, 3) for name, u in
              (("target_mm", "mm"), ("piston_mm", "mm"), ("mode", "1"), ("switches", "1"), ("spool", "1"),
               ("fault_code", "1"))}
+    extra.update({"body.heave_mm": "mm", "body.roll_rad": "rad", "body.pitch_rad": "rad"})
     extra.update({f"plc.p{p}_step": "1" for p in tape.programs})
     extra.update({name: units for name, (units, _) in lap_signals.items()})
     meta = {"time_base": "PLC scan", "fault_codes": [None, *FAULTS], "programs": list(tape.programs)}
@@ -322,6 +327,8 @@ def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
     for p in tape.programs:   # the step index of each program, -1 while it is not active
         cols[f"plc.p{p}_step"] = np.where(T[f"p{p}_active"] != 0, T[f"p{p}_step"], -1.0)
     cols["pose.roll_rad"], cols["pose.pitch_rad"], cols["pose.heave_m"] = T["roll"], T["pitch"], T["heave"]
+    Bn = tape.B[:n]      # the body's own pose (heave from the lower stops), not the frame's
+    cols["body.heave_mm"], cols["body.roll_rad"], cols["body.pitch_rad"] = Bn[:, 0] * 1e3, Bn[:, 1], Bn[:, 2]
     cols["plc.frames_received"] = T["received"]
     cols["plc.frames_refused"] = T["refused"]
     idx = T["lap_idx"].astype(np.int64)

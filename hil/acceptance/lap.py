@@ -35,6 +35,7 @@ STROKE_REF_M = 0.070      # the reference zero point (seed 6.2, Fig 6-14)
 #: the frame's stroke is the plugin's nominal (seed 6.3); lag searched up to 1 s
 CMD_MAX_LAG_S = 1.0
 LAG_GOAL_S = 0.15
+SMALL_ANGLE_RAD = 0.15
 
 
 def _rising(bits: np.ndarray) -> int:
@@ -115,6 +116,11 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         res.measure(f"{a}.fault_events", _rising(signals.bit(rec[f"{a}.scon"], S_FAULT)), "1",
                     None, 0, SRC_FAULT)
         res.measure(f"{a}.mode_switches", float(np.ptp(rec[f"{a}.switches"][sel])), "1", informational=True)
+    if "body.roll_rad" in rec:
+        tilt = float(np.max(np.abs(np.r_[rec["body.roll_rad"][sel], rec["body.pitch_rad"][sel]])))
+        res.measure("body.max_tilt_rad", tilt, "rad", informational=True,
+                    description=f"largest body roll or pitch; the body model is small-angle (qualitative above "
+                    f"{SMALL_ANGLE_RAD} rad)")
     rear = [k for k in (2, 3) if k in run.driven_axes]
     if len(rear) == 2:
         # only while setpoints reach both rear axes: after a freeze the error is of a standstill

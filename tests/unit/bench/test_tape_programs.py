@@ -35,7 +35,7 @@ def _tape_over(station: Station, n: int, ack: bool, faults=(None, None, None),
             for k in (1, 2, 3):
                 station.memory.areas["I"][station.slot_word(k)] |= ACK_BIT
         station.scan(i * 0.002)
-        tape.add(S, C, _row((i + 1) * 0.002), station.cpu, axes)
+        tape.add(S, C, np.zeros(6), _row((i + 1) * 0.002), station.cpu, axes)
     assert tape.programs == (0, 1, 2, 3, 4, 5)   # the PROGRAM sections of three_axis.awl
     return tape.columns()
 
@@ -68,7 +68,8 @@ def test_with_ack_p4_steps_and_is_inactive_between_runs(station):
 def test_a_single_program_is_picked_as_a_tuple():
     cpu = SimpleNamespace(steps={0: [None]}, step=[7] + [0] * 15, active=[True] + [False] * 15)
     tape = _Tape(2)
-    tape.add(np.zeros((3, L.N_S)), np.zeros((3, L.N_C)), _row(0.002), cpu, [SimpleNamespace(fault=None)] * 3)
+    tape.add(np.zeros((3, L.N_S)), np.zeros((3, L.N_C)), np.zeros(6), _row(0.002), cpu,
+             [SimpleNamespace(fault=None)] * 3)
     T = tape.columns()
     assert tape.programs == (0,) and T["p0_step"][0] == 7 and T["p0_active"][0] == 1
 
