@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from hil.acceptance import TestResult
+from hil.acceptance.lap import lap_measurements
 from hil.acceptance.freeze import freeze_finding, frozen_in_run, frozen_intervals, live_mask
 from hil.bench import RunFaults, run_lockstep
 from hil.cueing.source import FrameSource
@@ -61,8 +61,9 @@ def test_encoder_fault_on_axis_3_freezes_all_three_axes_at_p4_step_0(repo, repor
     live = live_mask(run.recording, frozen, run.driven_axes)
     t_lap = run.recording.t - run.lap_start_s
     assert all(not m[t_lap > earliest + 2.0].all() and m[t_lap < FAULT_AT_S].all() for m in live.values())
-    result = TestResult("freeze", metadata=dict(run.metadata, frozen=[f.to_dict() for f in frozen], findings=[text]))
-    result.measure("frozen_intervals", len(frozen), "1", informational=True)
+    result = lap_measurements(run, "freeze: 3-DOF synthetic lap, encoder fault on axis 3")
+    assert result["frozen_s"].outcome == "FAIL" and result.outcome == "FAIL"   # a frozen platform FAILs
+    assert result.metadata["findings"] == [text]
     files = write_report(result, run.recording, report_dir("freeze-3dof-encoder-a3"), kind="lap", save_recording=True)
     assert "frozen interval(s)" in files.html.read_text()
 
