@@ -52,15 +52,20 @@ def _rear_without_friction(cfg: RigConfig) -> RigConfig:
     return out
 
 
+MOTIONS = ("sine", "step", "steps")
+STEP_HOLD_S = 2.0
+
+
 def rear_motion(cfg: RigConfig, load: LoadCase, motion: str = "sine", amplitude_mm: int = 10,
                 freq_hz: float = 0.25, seconds: float = 15.0, friction: bool = True) -> RearMotion:
-    """Rear pair in antiphase from 70 mm through three_axis.awl: a sine [mm, Hz] or a step that is held.
+    """Rear pair in antiphase from 70 mm through three_axis.awl: a sine [mm, Hz], one step that is
+    held, or steps between +amplitude and -amplitude every ``STEP_HOLD_S`` s.
 
     All three axes first stand at 70 mm with motion complete; ``friction=False`` makes the rear
     pair's seals frictionless (the front keeps its own).
     """
-    if motion not in ("sine", "step"):
-        raise ValueError(f"motion must be 'sine' or 'step', got {motion!r}")
+    if motion not in MOTIONS:
+        raise ValueError(f"motion must be one of {MOTIONS}, got {motion!r}")
     rig = VirtualRig(Station.from_file(THREE_AXIS), cfg if friction else _rear_without_friction(cfg), "3dof", load)
     start_up(rig, 70, axes=(1, 2, 3))
     t_settle = rig.t_s
@@ -71,7 +76,12 @@ def rear_motion(cfg: RigConfig, load: LoadCase, motion: str = "sine", amplitude_
     t0 = rig.t_s
 
     def strokes(t: float) -> tuple[int, int, int]:
-        s = amplitude_mm if motion == "step" else int(round(amplitude_mm * math.sin(2 * math.pi * freq_hz * (t - t0))))
+        if motion == "sine":
+            s = int(round(amplitude_mm * math.sin(2 * math.pi * freq_hz * (t - t0))))
+        elif motion == "steps":
+            s = amplitude_mm if int((t - t0) // STEP_HOLD_S) % 2 == 0 else -amplitude_mm
+        else:
+            s = amplitude_mm
         return 70, 70 + s, 70 - s
 
     tr = drive(rig, strokes, seconds)
@@ -82,13 +92,15 @@ def rear_motion(cfg: RigConfig, load: LoadCase, motion: str = "sine", amplitude_
                       float(m[1, 1] - m[1, 2]), float(np.abs(e[:, 0]).max()))
 
 
-def _row(label: str, inertia: float, linear: RearMotion, sliding: RearMotion) -> str:
+def _row(label: str, inertia: float, linear: RearMotion, sliding: RearMotion, steps: RearMotion) -> str:
     p = sliding.antiphase.error_p2p
-    faults = ", ".join(sorted({f for f in linear.faults + sliding.faults if f})) or "-"
+    runs = (linear, sliding, steps)
+    faults = ", ".join(sorted({f for r in runs for f in r.faults if f})) or "-"
+    yes = lambda r: "yes" if r.unstable else "no"  # noqa: E731
     return (f"| {label} | {inertia:g} | {linear.antiphase_mass_kg:.0f} | {linear.antiphase.rate_per_s:+.2f} | "
-            f"{np.nanmax(linear.antiphase.error_p2p):.1f} | {'yes' if linear.unstable else 'no'} | "
-            f"{p[0]:.1f} -> {np.nanmax(p):.1f} | {'yes' if sliding.unstable else 'no'} | "
-            f"{max(linear.front_max_mm, sliding.front_max_mm):.2f} | {faults} |")
+            f"{np.nanmax(linear.antiphase.error_p2p):.1f} | {yes(linear)} | "
+            f"{p[0]:.1f} -> {np.nanmax(p):.1f} | {yes(sliding)} | {np.nanmax(steps.antiphase.error_p2p):.1f} | "
+            f"{yes(steps)} | {max(r.front_max_mm for r in runs):.2f} | {faults} |")
 
 
 @tool_main
@@ -103,16 +115,18 @@ def main(argv=None) -> None:
     bases = [cfg.load_case(name) for name in args.loads.split(",")]     # bad input before any output
     print("| load | roll inertia about the CG [kg m^2] | antiphase mass [kg/leg] | 1 mm step, rear frictionless: "
           "rate [1/s] | max p2p [mm] | unstable | +-10 mm 0.25 Hz sine with friction: p2p first -> max [mm] | "
-          "unstable | front max error [mm] | faults |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "unstable | +-10 mm steps every 2 s with friction: max p2p [mm] | unstable | front max error [mm] | "
+          "faults |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, base in zip(args.loads.split(","), bases):
         extra = [float(v) for v in args.inertias.split(",") if float(v) != base.inertia_roll_kg_m2]
         for inertia in sorted([base.inertia_roll_kg_m2] + extra):
             load = base.with_roll_inertia(inertia)
             linear = rear_motion(cfg, load, motion="step", amplitude_mm=1, friction=False)
             sliding = rear_motion(cfg, load)
+            steps = rear_motion(cfg, load, motion="steps", seconds=20.0)
             label = f"{name}{' (case)' if inertia == base.inertia_roll_kg_m2 else ''}"
-            print(_row(label, inertia, linear, sliding), flush=True)
+            print(_row(label, inertia, linear, sliding, steps), flush=True)
 
 
 if __name__ == "__main__":

@@ -50,6 +50,18 @@ def test_with_a_driver_the_antiphase_mode_of_loop_and_body_is_unstable(repo):
     assert driver.front_max_mm <= 2.0
 
 
+def test_with_a_driver_the_rear_pair_is_unstable_on_antiphase_roll_steps(repo):
+    """Issue 8 / seed 6.2 with friction: +-10 mm antiphase roll steps of the rear pair every 2 s.
+    With a driver the error keeps 12..17 mm peak-to-peak even in the windows in which nothing is
+    commanded (unstable by the criterion); on the empty rig it settles to 0 between the steps."""
+    cfg = load_rig_config(repo / "fixtures/rig.yaml")
+    driver = rear_motion(cfg, cfg.load_case("driver"), motion="steps", seconds=20.0)
+    empty = rear_motion(cfg, cfg.load_case("empty"), motion="steps", seconds=20.0)
+    assert driver.unstable and driver.antiphase.reach_mm >= 10.0, driver.antiphase.error_p2p
+    assert not empty.unstable and np.nanmax(empty.antiphase.error_p2p) < 6.0, empty.antiphase.error_p2p
+    assert driver.faults == empty.faults == (None, None, None) and driver.front_max_mm <= 2.0
+
+
 def test_with_a_driver_the_antiphase_error_grows_while_the_pair_slides(repo):
     """+-10 mm antiphase roll at 0.25 Hz with friction: the driver's antiphase error at least doubles
     and ends more than twice the empty rig's, which stays at its tracking level. (It does not reach
