@@ -45,23 +45,35 @@ def _rising(bits: np.ndarray) -> int:
 
 def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] | None = None) -> TestResult:
     """Measure a lap run; returns the verdict with every measurement and the run metadata."""
-    rec = run.recording
-    t = rec.t
-    sel = t >= run.lap_start_s
     res = TestResult(name, metadata=dict(run.metadata, counts=run.counts, findings=findings or []))
+    sel = run.recording.t >= run.lap_start_s
+    _frames(res, run)
+    live_setpoints = _freeze(res, run, sel)
+    for k in run.driven_axes:
+        _axis(res, run, k, sel, live_setpoints[k])
+    _body(res, run.recording, sel)
+    if all(k in run.driven_axes for k in (2, 3)):
+        _rear_pair(res, run, sel, live_setpoints[2] & live_setpoints[3])
+    return res
+
+
+def _frames(res: TestResult, run: BenchRun) -> None:
+    """Frame counts, their accounting, and the start-up time."""
     c = run.counts
-    res.measure("frames.generated", c["frames_generated"], "1", informational=True)
-    res.measure("frames.sent", c["frames_sent"], "1", informational=True)
-    res.measure("frames.received", c["frames_received"], "1", informational=True)
-    res.measure("frames.lost", c["frames_lost"], "1", informational=True)
+    for key in ("generated", "sent", "received", "lost"):
+        res.measure(f"frames.{key}", c[f"frames_{key}"], "1", informational=True)
     res.measure("frames.in_flight_at_end", c["frames_in_flight"], "1", informational=True)
     res.measure("frames.accounting_error",
                 c["frames_sent"] - c["frames_received"] - c["frames_lost"] - c["frames_in_flight"], "1",
                 0, 0, SRC_COUNTS)
     res.measure("startup_s", run.startup_s, "s", 0.0, 15.0, "issue 3: start-up completes within a documented "
                 "time (15 s, README)")
+
+
+def _freeze(res: TestResult, run: BenchRun, sel: np.ndarray) -> dict[int, np.ndarray]:
+    """The frozen-platform finding and measurement; returns per axis where setpoints were live."""
+    t = run.recording.t
     frozen = frozen_in_run(run)
-    live_setpoints = live_mask(rec, frozen, run.driven_axes)
     res.metadata["frozen"] = [f.to_dict() for f in frozen]
     if frozen:
         res.metadata["findings"].append(freeze_finding(frozen, run.lap_start_s))
@@ -71,75 +83,94 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
     res.measure("frozen_s", float(np.count_nonzero(any_frozen & sel)) * run.metadata["scan_s"], "s", None, 0.0,
                 SRC_FROZEN, description="time during which setpoints stopped reaching a driven axis while frames "
                 "kept arriving")
-    for k in run.driven_axes:
-        a = f"a{k}"
-        refused = c["refused_by_window"][k - 1]
-        res.measure(f"{a}.frames_refused_by_window", refused, "1", informational=True)
-        res.measure(f"{a}.refused_fraction", refused / max(c["datagrams_delivered"], 1), "1", informational=True)
-        actual, nominal = rec[f"{a}.actual_mm"], rec[f"{a}.nominal_mm"]
-        spos = rec[f"{a}.spos"].astype(np.int64)
-        live = sel & ((spos >> (S_ACK - 8)) & 1).astype(bool) & live_setpoints[k]
-        res.measure(f"{a}.live_s", float(np.count_nonzero(live)) * run.metadata["scan_s"], "s", informational=True,
-                    description="tracking figures below are over this much time: ACK set and setpoints live")
-        lag = signals.lagged_tracking(t, rec[f"{a}.stroke_cmd_mm"], actual, CMD_MAX_LAG_S, live)
-        res.measure(f"{a}.cmd_lag_s", lag.lag_s, "s", informational=True,
-                    description=f"best constant lag of actual behind the frame's stroke (goal <= {LAG_GOAL_S} s)")
-        res.measure(f"{a}.cmd_tracking_rms_mm", lag.rms, "mm", informational=True,
-                    description="actual - commanded stroke after removing the lag")
-        res.measure(f"{a}.cmd_tracking_p95_mm", lag.p95_abs, "mm", informational=True,
-                    description=f"after removing the lag (goal <= {P95_LIMIT_MM} mm)")
-        res.measure(f"{a}.cmd_tracking_max_mm", lag.max_abs, "mm", informational=True)
-        res.measure(f"{a}.cmd_tracking_p95_raw_mm", lag.p95_raw, "mm", informational=True,
-                    description="actual - commanded stroke, no lag removed")
-        tr = signals.tracking_error(actual, nominal, live)
-        res.measure(f"{a}.tracking_rms_mm", tr.rms, "mm", informational=True)
-        res.measure(f"{a}.tracking_p95_mm", tr.p95_abs, "mm", None, P95_LIMIT_MM, SRC_P95)
-        res.measure(f"{a}.tracking_max_mm", tr.max_abs, "mm", informational=True)
-        for what, ch in (("cmd", f"{a}.stroke_cmd_mm"), ("actual", f"{a}.actual_mm")):
-            x = rec[ch][sel] * 1e-3
-            if what == "cmd":  # the frame value changes every 10 ms: differentiate the 10 ms samples
-                stride = max(1, round(FRAME_S / run.metadata["scan_s"]))
-                tt, xx = t[sel][::stride], x[::stride]
-            else:
-                tt, xx = t[sel], x
-            pk = signals.motion_peaks(tt, xx, STROKE_REF_M, SMOOTH_S)
-            for key, val in (("position_peak_m", pk.position), ("velocity_peak_m_s", pk.velocity),
-                             ("acceleration_peak_m_s2", pk.acceleration)):
-                res.add(SEED_LIMITS[key].measure(f"{a}.{what}.{key}", val))
-        res.add(Measurement(f"{a}.actual_min_mm", float(actual[sel].min()), "mm", SEED_LIMITS["stroke_mm"].low,
-                            None, SEED_LIMITS["stroke_mm"].source))
-        res.add(Measurement(f"{a}.actual_max_mm", float(actual[sel].max()), "mm", None,
-                            SEED_LIMITS["stroke_mm"].high, SEED_LIMITS["stroke_mm"].source))
-        piston = rec[f"{a}.piston_mm"][sel]
-        res.measure(f"{a}.piston_min_mm", float(piston.min()), "mm", 0.0, None, SRC_STOPS)
-        res.measure(f"{a}.piston_max_mm", float(piston.max()), "mm", None, 250.0, SRC_STOPS)
-        res.measure(f"{a}.fault_events", _rising(signals.bit(rec[f"{a}.scon"], S_FAULT)), "1",
-                    None, 0, SRC_FAULT)
-        res.measure(f"{a}.mode_switches", float(np.ptp(rec[f"{a}.switches"][sel])), "1", informational=True)
+    return live_mask(run.recording, frozen, run.driven_axes)
+
+
+def _axis(res: TestResult, run: BenchRun, k: int, sel: np.ndarray, live_setpoints: np.ndarray) -> None:
+    """One driven axis: refusals, tracking (commanded first, then CMAX nominal), Table 5-1, limits, faults."""
+    rec, t, a, c = run.recording, run.recording.t, f"a{k}", run.counts
+    refused = c["refused_by_window"][k - 1]
+    res.measure(f"{a}.frames_refused_by_window", refused, "1", informational=True)
+    res.measure(f"{a}.refused_fraction", refused / max(c["datagrams_delivered"], 1), "1", informational=True)
+    actual = rec[f"{a}.actual_mm"]
+    spos = rec[f"{a}.spos"].astype(np.int64)
+    live = sel & ((spos >> (S_ACK - 8)) & 1).astype(bool) & live_setpoints
+    res.measure(f"{a}.live_s", float(np.count_nonzero(live)) * run.metadata["scan_s"], "s", informational=True,
+                description="tracking figures below are over this much time: ACK set and setpoints live")
+    _tracking(res, a, t, rec[f"{a}.stroke_cmd_mm"], actual, rec[f"{a}.nominal_mm"], live)
+    _motion(res, run, a, sel)
+    res.add(Measurement(f"{a}.actual_min_mm", float(actual[sel].min()), "mm", SEED_LIMITS["stroke_mm"].low,
+                        None, SEED_LIMITS["stroke_mm"].source))
+    res.add(Measurement(f"{a}.actual_max_mm", float(actual[sel].max()), "mm", None,
+                        SEED_LIMITS["stroke_mm"].high, SEED_LIMITS["stroke_mm"].source))
+    piston = rec[f"{a}.piston_mm"][sel]
+    res.measure(f"{a}.piston_min_mm", float(piston.min()), "mm", 0.0, None, SRC_STOPS)
+    res.measure(f"{a}.piston_max_mm", float(piston.max()), "mm", None, 250.0, SRC_STOPS)
+    res.measure(f"{a}.fault_events", _rising(signals.bit(rec[f"{a}.scon"], S_FAULT)), "1", None, 0, SRC_FAULT)
+    res.measure(f"{a}.mode_switches", float(np.ptp(rec[f"{a}.switches"][sel])), "1", informational=True)
+
+
+def _tracking(res: TestResult, a: str, t, commanded, actual, nominal, live) -> None:
+    """Against the frame's stroke (best lag removed; seed 6.3's nominal), then the CMAX nominal (judged)."""
+    lag = signals.lagged_tracking(t, commanded, actual, CMD_MAX_LAG_S, live)
+    res.measure(f"{a}.cmd_lag_s", lag.lag_s, "s", informational=True,
+                description=f"best constant lag of actual behind the frame's stroke (goal <= {LAG_GOAL_S} s)")
+    res.measure(f"{a}.cmd_tracking_rms_mm", lag.rms, "mm", informational=True,
+                description="actual - commanded stroke after removing the lag")
+    res.measure(f"{a}.cmd_tracking_p95_mm", lag.p95_abs, "mm", informational=True,
+                description=f"after removing the lag (goal <= {P95_LIMIT_MM} mm)")
+    res.measure(f"{a}.cmd_tracking_max_mm", lag.max_abs, "mm", informational=True)
+    res.measure(f"{a}.cmd_tracking_p95_raw_mm", lag.p95_raw, "mm", informational=True,
+                description="actual - commanded stroke, no lag removed")
+    tr = signals.tracking_error(actual, nominal, live)
+    res.measure(f"{a}.tracking_rms_mm", tr.rms, "mm", informational=True)
+    res.measure(f"{a}.tracking_p95_mm", tr.p95_abs, "mm", None, P95_LIMIT_MM, SRC_P95)
+    res.measure(f"{a}.tracking_max_mm", tr.max_abs, "mm", informational=True)
+
+
+def _motion(res: TestResult, run: BenchRun, a: str, sel: np.ndarray) -> None:
+    """Table 5-1 peaks of the commanded (10 ms samples) and the actual stroke."""
+    rec, t = run.recording, run.recording.t
+    for what, ch in (("cmd", f"{a}.stroke_cmd_mm"), ("actual", f"{a}.actual_mm")):
+        x = rec[ch][sel] * 1e-3
+        if what == "cmd":  # the frame value changes every 10 ms: differentiate the 10 ms samples
+            stride = max(1, round(FRAME_S / run.metadata["scan_s"]))
+            tt, xx = t[sel][::stride], x[::stride]
+        else:
+            tt, xx = t[sel], x
+        pk = signals.motion_peaks(tt, xx, STROKE_REF_M, SMOOTH_S)
+        for key, val in (("position_peak_m", pk.position), ("velocity_peak_m_s", pk.velocity),
+                         ("acceleration_peak_m_s2", pk.acceleration)):
+            res.add(SEED_LIMITS[key].measure(f"{a}.{what}.{key}", val))
+
+
+def _body(res: TestResult, rec, sel: np.ndarray) -> None:
+    """The largest tilt of the platform body, against the small-angle model's range."""
     if "body.roll_rad" in rec:
         tilt = float(np.max(np.abs(np.r_[rec["body.roll_rad"][sel], rec["body.pitch_rad"][sel]])))
         res.measure("body.max_tilt_rad", tilt, "rad", informational=True,
                     description=f"largest body roll or pitch; the body model is small-angle (qualitative above "
                     f"{SMALL_ANGLE_RAD} rad)")
-    rear = [k for k in (2, 3) if k in run.driven_axes]
-    if len(rear) == 2:
-        # only while setpoints reach both rear axes: after a freeze the error is of a standstill
-        both = (live_setpoints[2] & live_setpoints[3])[sel]
-        e2 = np.where(both, rec["a2.actual_mm"][sel] - rec["a2.nominal_mm"][sel], np.nan)
-        e3 = np.where(both, rec["a3.actual_mm"][sel] - rec["a3.nominal_mm"][sel], np.nan)
-        for k, e in ((2, e2), (3, e3)):
-            res.measure(f"a{k}.rear_tracking_rms_mm", float(np.sqrt(np.nanmean(e ** 2))), "mm", informational=True)
-        ap = antiphase(t[sel], e2, e3, rec["a2.stroke_cmd_mm"][sel], rec["a3.stroke_cmd_mm"][sel])
-        res.measure("rear.antiphase_p2p_max_mm", float(np.nanmax(ap.error_p2p)), "mm", informational=True,
-                    description="largest raw detrended 1 s peak-to-peak of (e2 - e3) / 2")
-        res.measure("rear.antiphase_unexplained_max_mm", ap.max_mm, "mm", informational=True,
-                    description="largest window p2p above twice the commanded antiphase p2p of that window")
-        res.measure("rear.antiphase_from_mm", ap.from_mm, "mm", informational=True)
-        res.measure("rear.antiphase_from_s", ap.from_s - run.lap_start_s, "s", informational=True,
-                    description="lap time of the window the growth is measured from")
-        res.measure("rear.antiphase_10mm_at_s", ap.reach_s - run.lap_start_s, "s", informational=True,
-                    description="lap time of the first unexplained window at or above 10 mm")
-        res.measure("rear.antiphase_freq_hz", ap.freq_hz, "Hz", informational=True,
-                    description="zero-crossing frequency of the antiphase error around the growth")
-        res.measure("rear.antiphase_unstable", float(ap.unstable), "1", 0, 0, SRC_OSC)
-    return res
+
+
+def _rear_pair(res: TestResult, run: BenchRun, sel: np.ndarray, both_live: np.ndarray) -> None:
+    """The rear pair's antiphase instability (hil.acceptance.antiphase), over live setpoints only."""
+    rec, t = run.recording, run.recording.t
+    both = both_live[sel]      # after a freeze the error is of a standstill
+    e2 = np.where(both, rec["a2.actual_mm"][sel] - rec["a2.nominal_mm"][sel], np.nan)
+    e3 = np.where(both, rec["a3.actual_mm"][sel] - rec["a3.nominal_mm"][sel], np.nan)
+    for k, e in ((2, e2), (3, e3)):
+        res.measure(f"a{k}.rear_tracking_rms_mm", float(np.sqrt(np.nanmean(e ** 2))), "mm", informational=True)
+    ap = antiphase(t[sel], e2, e3, rec["a2.stroke_cmd_mm"][sel], rec["a3.stroke_cmd_mm"][sel])
+    res.measure("rear.antiphase_p2p_max_mm", float(np.nanmax(ap.error_p2p)), "mm", informational=True,
+                description="largest raw detrended 1 s peak-to-peak of (e2 - e3) / 2")
+    res.measure("rear.antiphase_unexplained_max_mm", ap.max_mm, "mm", informational=True,
+                description="largest window p2p above twice the commanded antiphase p2p of that window")
+    res.measure("rear.antiphase_from_mm", ap.from_mm, "mm", informational=True)
+    res.measure("rear.antiphase_from_s", ap.from_s - run.lap_start_s, "s", informational=True,
+                description="lap time of the window the growth is measured from")
+    res.measure("rear.antiphase_10mm_at_s", ap.reach_s - run.lap_start_s, "s", informational=True,
+                description="lap time of the first unexplained window at or above 10 mm")
+    res.measure("rear.antiphase_freq_hz", ap.freq_hz, "Hz", informational=True,
+                description="crossing frequency of the antiphase error from where it reached 10 mm")
+    res.measure("rear.antiphase_unstable", float(ap.unstable), "1", 0, 0, SRC_OSC)
