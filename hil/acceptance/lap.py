@@ -17,6 +17,7 @@ from ..axis.fhpp import S_ACK, S_FAULT
 from ..bench import FRAME_S, BenchRun
 from . import signals
 from .freeze import freeze_finding, frozen_in_run, live_mask
+from .lagged_tracking import lagged_tracking
 from .measurement import SEED_LIMITS, Measurement, TestResult
 from .antiphase import antiphase
 
@@ -112,7 +113,7 @@ def _axis(res: TestResult, run: BenchRun, k: int, sel: np.ndarray, live_setpoint
 
 def _tracking(res: TestResult, a: str, t, commanded, actual, nominal, live) -> None:
     """Against the frame's stroke (best lag removed; seed 6.3's nominal), then the CMAX nominal (judged)."""
-    lag = signals.lagged_tracking(t, commanded, actual, CMD_MAX_LAG_S, live)
+    lag = lagged_tracking(t, commanded, actual, CMD_MAX_LAG_S, live)
     res.measure(f"{a}.cmd_lag_s", lag.lag_s, "s", informational=True,
                 description=f"best constant lag of actual behind the frame's stroke (goal <= {LAG_GOAL_S} s)")
     res.measure(f"{a}.cmd_tracking_rms_mm", lag.rms, "mm", informational=True,

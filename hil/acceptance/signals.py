@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
-    "TrackingStats", "tracking_error", "LaggedTracking", "lagged_tracking", "first_entry_time",
+    "TrackingStats", "tracking_error", "first_entry_time",
     "enter_and_stay_time", "overshoot_beyond_band", "peak_overshoot", "Oscillation", "oscillation",
     "OscillationGrowth", "oscillation_growth",
     "is_growing", "moving_average", "derivatives", "MotionPeaks", "motion_peaks", "count_switches", "bit",
@@ -62,113 +62,6 @@ def tracking_error(actual: object, nominal: object, mask: object | None = None) 
     ae = np.abs(e)
     return TrackingStats(float(np.sqrt(np.mean(e * e))), float(np.percentile(ae, 95.0)),
                          float(ae.max()), float(e.mean()), int(e.size))
-
-
-@dataclass(frozen=True)
-class LaggedTracking:
-    """Tracking error after removing the best constant lag: lag_s in s, errors in units of the inputs.
-
-    ``rms``, ``p95_abs``, ``max_abs`` and ``n`` are of e = actual(t) - commanded(t - lag_s);
-    ``rms_raw``, ``p95_raw``, ``max_raw`` of e = actual - commanded (no lag removed), as
-    ``tracking_error``. ``lag_at_limit`` is True when the minimum lies on ``max_lag_s`` (the true
-    lag may be longer).
-    """
-
-    lag_s: float
-    rms: float
-    p95_abs: float
-    max_abs: float
-    n: int
-    rms_raw: float
-    p95_raw: float
-    max_raw: float
-    lag_at_limit: bool
-
-
-def lagged_tracking(t: object, commanded: object, actual: object, max_lag_s: float = 1.0,
-                    mask: object | None = None) -> LaggedTracking:
-    """Tracking error of actual against commanded delayed by the best constant lag (lag in s, 0..max_lag_s).
-
-    Method: sampling is taken as uniform with the median step dt. For every integer shift
-    k = 0..K, K = min(floor(max_lag_s/dt), N//2), the mean square of actual[i] - commanded[i-k] is
-    taken over the samples i >= K where ``mask`` is True and both values are finite (the same
-    actual samples for every shift, so a start-up transient cannot favour long lags); the best k
-    minimises it. The vertex of the parabola through the mean squares at k-1, k, k+1 (RMS squared:
-    near a zero residual the RMS itself is V-shaped, its square a parabola) gives the sub-sample lag
-    (at most half a sample either way; none at either end of the search). The error figures are
-    then taken at that lag over every usable sample, with commanded linearly interpolated between
-    samples; samples whose delayed command would precede the record are not used. Only
-    non-negative lags: the actual follows the command. A periodic command with period <= max_lag_s
-    has several equally good lags: keep max_lag_s below the shortest period of the command.
-    """
-    t, c, a = _arr(t, "t"), _arr(commanded, "commanded"), _arr(actual, "actual")
-    _same(t, c)
-    _same(t, a)
-    if not max_lag_s >= 0:
-        raise ValueError(f"max_lag_s must be >= 0, got {max_lag_s}")
-    keep = np.isfinite(a)
-    if mask is not None:
-        m = np.asarray(mask, dtype=bool)
-        if m.shape != a.shape:
-            raise ValueError(f"mask has {m.size} samples but the signal has {a.size}")
-        keep &= m
-    raw = tracking_error(a, c, keep)
-    dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
-    if not dt > 0:
-        raise ValueError(f"time must increase, median step is {dt}")
-    kmax = min(int(math.floor(max_lag_s / dt + 1e-9)), t.size // 2)
-    mse = _shift_mse(a, c, keep, kmax)
-    if not np.isfinite(mse).any():
-        return LaggedTracking(math.nan, math.nan, math.nan, math.nan, 0, raw.rms, raw.p95_abs,
-                              raw.max_abs, False)
-    k = int(np.nanargmin(mse))
-    shift = min(k + _vertex(mse, k), max_lag_s / dt)
-    lt = tracking_error(a, _delay(c, shift), keep)
-    return LaggedTracking(shift * dt, lt.rms, lt.p95_abs, lt.max_abs, lt.n, raw.rms, raw.p95_abs,
-                          raw.max_abs, bool(k == kmax and kmax > 0))
-
-
-def _shift_mse(a: np.ndarray, c: np.ndarray, keep: np.ndarray, kmax: int) -> np.ndarray:
-    """Mean square (units squared) of a[i] - c[i-k], k = 0..kmax, over the same samples i >= kmax."""
-    n = a.size
-    ai, wa = np.where(keep, a, 0.0)[kmax:], keep[kmax:].astype(np.float64)
-    wc = np.isfinite(c).astype(np.float64)
-    c0 = np.where(wc > 0, c, 0.0)
-    dense = bool(wa.all() and wc.all())  # no gaps: skip the per-shift weights
-    mse = np.full(kmax + 1, math.nan)
-    for k in range(kmax + 1):
-        d = ai - c0[kmax - k: n - k]
-        if dense:
-            mse[k] = float(np.sum(d * d)) / d.size
-            continue
-        w = wa * wc[kmax - k: n - k]
-        cnt = w.sum()
-        if cnt > 0:
-            d *= w
-            mse[k] = float(np.sum(d * d)) / cnt
-    return mse
-
-
-def _vertex(y: np.ndarray, k: int) -> float:
-    """Offset (samples, -0.5..0.5) of the vertex of the parabola through y[k-1], y[k], y[k+1]; 0 at an end."""
-    if not 0 < k < y.size - 1 or not np.isfinite(y[k - 1: k + 2]).all():
-        return 0.0
-    den = y[k - 1] - 2.0 * y[k] + y[k + 1]
-    if not den > 0:
-        return 0.0
-    return float(np.clip(0.5 * (y[k - 1] - y[k + 1]) / den, -0.5, 0.5))
-
-
-def _delay(c: np.ndarray, shift: float) -> np.ndarray:
-    """c delayed by ``shift`` samples (>= 0), linearly interpolated; NaN where it would precede c[0]."""
-    k0 = int(math.floor(shift))
-    f = shift - k0
-    out = np.full_like(c, math.nan)
-    if f == 0.0:
-        out[k0:] = c[: c.size - k0]
-    elif k0 + 1 < c.size:
-        out[k0 + 1:] = (1.0 - f) * c[1: c.size - k0] + f * c[: c.size - k0 - 1]
-    return out
 
 
 # -- bands ----------------------------------------------------------------------------------------

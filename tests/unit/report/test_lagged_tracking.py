@@ -7,7 +7,8 @@ import time
 import numpy as np
 import pytest
 
-from hil.acceptance import signals as s
+from hil.acceptance import signals as s  # noqa: F401
+from hil.acceptance.lagged_tracking import lagged_tracking
 
 DT = 2e-3  # the bench's 2 ms class of control cycle; 200 s -> 100 000 samples
 T_END = 200.0
@@ -27,7 +28,7 @@ def _record(lag_s, gain=1.0, t_end=T_END):
 def test_pure_delay_is_recovered_and_removed(lag):
     # 0.32 s is 160 samples; 0.3217 s is 160.85 samples (sub-sample refinement needed).
     t, c, a = _record(lag)
-    r = s.lagged_tracking(t, c, a)
+    r = lagged_tracking(t, c, a)
     # mean square vs lag is A^2 (1 - cos(w (L' - L))), a parabola to (w dt)^2/12 ~ 2e-6 relative
     # around the minimum, so the parabola's vertex lies within a small fraction of a sample.
     assert r.lag_s == pytest.approx(lag, abs=0.01 * DT)
@@ -50,7 +51,7 @@ def test_delayed_and_attenuated_sine_leaves_the_gain_residual():
     # residual is (1 - g) A sin: rms (1-g) A / sqrt(2), max (1-g) A, p95 (1-g) A sin(0.95 pi/2).
     g, lag = 0.8, 0.3217
     t, c, a = _record(lag, gain=g)
-    r = s.lagged_tracking(t, c, a)
+    r = lagged_tracking(t, c, a)
     # over a record that is not a whole number of periods, the RMS-best lag moves off L by at most
     # (1-g)/(g w^2 T) = 2e-4 s (slope (g-1) w mean(sin 2wt) <= (1-g)/T over curvature g w^2)
     assert r.lag_s == pytest.approx(lag, abs=(1 - g) / (g * W**2 * T_END))
@@ -67,7 +68,7 @@ def test_raw_figures_are_the_plain_tracking_error():
     t, c, a = _record(0.25, gain=0.9)
     mask = (t > 5.0) & (t < 150.0)
     a[::101] = np.nan
-    r = s.lagged_tracking(t, c, a, mask=mask)
+    r = lagged_tracking(t, c, a, mask=mask)
     plain = s.tracking_error(a, c, mask)
     assert (r.rms_raw, r.p95_raw, r.max_raw) == (plain.rms, plain.p95_abs, plain.max_abs)
 
@@ -77,11 +78,11 @@ def test_mask_excludes_a_disturbance():
     t, c, a = _record(lag)
     hit = (t >= 50.0) & (t < 60.0)
     a[hit] += 5.0  # 5 mm disturbance for 10 s, e.g. a hand on the platform
-    masked = s.lagged_tracking(t, c, a, mask=~hit)
+    masked = lagged_tracking(t, c, a, mask=~hit)
     assert masked.lag_s == pytest.approx(lag, abs=0.01 * DT)
     assert masked.max_abs < 1e-3  # as the clean record: interpolation error only
     assert masked.n == t.size - math.ceil(masked.lag_s / DT) - np.count_nonzero(hit)
-    unmasked = s.lagged_tracking(t, c, a)
+    unmasked = lagged_tracking(t, c, a)
     # the disturbance is 5 % of the samples: rms >= sqrt(0.05 * 5^2) - (clean rms ~ 0) ~ 1.1 mm
     assert unmasked.rms == pytest.approx(math.sqrt(np.count_nonzero(hit) / unmasked.n * 25.0), rel=1e-3)
     assert unmasked.max_abs == pytest.approx(5.0, abs=1e-3)
@@ -92,7 +93,7 @@ def test_nans_are_ignored():
     t, c, a = _record(lag)
     a[::97] = np.nan  # dropped encoder samples
     c[20000:20500] = np.nan  # a gap in the command channel (1 s)
-    r = s.lagged_tracking(t, c, a)
+    r = lagged_tracking(t, c, a)
     assert r.lag_s == pytest.approx(lag, abs=0.01 * DT)
     assert r.max_abs < 1e-3 and math.isfinite(r.rms)
     # usable: i >= k0 + 1 (160.85-sample delay), actual finite, both command samples interpolated
@@ -105,9 +106,9 @@ def test_nans_are_ignored():
 
 def test_lag_longer_than_the_search_stops_at_the_limit():
     t, c, a = _record(0.6, t_end=40.0)
-    r = s.lagged_tracking(t, c, a, max_lag_s=0.4)
+    r = lagged_tracking(t, c, a, max_lag_s=0.4)
     assert r.lag_s == pytest.approx(0.4) and r.lag_at_limit
-    r0 = s.lagged_tracking(t, c, c + 0.5)  # no lag, constant offset: lag 0, error the offset
+    r0 = lagged_tracking(t, c, c + 0.5)  # no lag, constant offset: lag 0, error the offset
     assert r0.lag_s == 0.0 and not r0.lag_at_limit
     assert r0.rms == pytest.approx(0.5) and r0.max_abs == pytest.approx(0.5)
 
@@ -118,19 +119,19 @@ def test_start_up_transient_does_not_pull_the_lag():
     lag = 0.3217
     t, c, a = _record(lag, t_end=20.0)
     a[t < 0.6] = 70.0
-    r = s.lagged_tracking(t, c, a)
+    r = lagged_tracking(t, c, a)
     assert r.lag_s == pytest.approx(lag, abs=0.05 * DT)
 
 
 def test_bad_arguments():
     t, c, a = _record(0.1, t_end=2.0)
     with pytest.raises(ValueError, match="max_lag_s"):
-        s.lagged_tracking(t, c, a, max_lag_s=-1.0)
+        lagged_tracking(t, c, a, max_lag_s=-1.0)
     with pytest.raises(ValueError, match="samples"):
-        s.lagged_tracking(t, c[:-1], a)
+        lagged_tracking(t, c[:-1], a)
     with pytest.raises(ValueError, match="mask"):
-        s.lagged_tracking(t, c, a, mask=[True])
-    none = s.lagged_tracking(t, c, np.full_like(a, np.nan))
+        lagged_tracking(t, c, a, mask=[True])
+    none = lagged_tracking(t, c, np.full_like(a, np.nan))
     assert none.n == 0 and math.isnan(none.lag_s) and math.isnan(none.rms)
 
 
@@ -139,6 +140,6 @@ def test_200_s_at_2_ms_is_fast():
     t, c, a = _record(0.3217)
     a[::50] = np.nan  # the weighted (gappy) path is the slower one
     t0 = time.process_time()
-    r = s.lagged_tracking(t, c, a, max_lag_s=1.0)
+    r = lagged_tracking(t, c, a, max_lag_s=1.0)
     assert time.process_time() - t0 < 1.0
     assert r.lag_s == pytest.approx(0.3217, abs=0.01 * DT)
