@@ -4,12 +4,21 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from importlib import metadata
 
 #: modules that define ``register(subparsers)``; each adds its own subcommands
 COMMAND_MODULES = [
     "hil.cueing.commands",
     "hil.bench_commands",
 ]
+
+
+def _version() -> str:
+    """The installed package's version (pyproject.toml), or 'unknown' when run from a bare checkout."""
+    try:
+        return metadata.version("motion-hil-bench")
+    except metadata.PackageNotFoundError:
+        return "unknown"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -19,6 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Hardware-in-the-loop bench for a 3-DOF pneumatic motion platform. "
         "Exit codes: 0 PASS, 1 FAIL, 2 bad input.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)

@@ -3,8 +3,10 @@ from __future__ import annotations
 
 import csv
 import json
+from importlib import metadata
 
 import numpy as np
+import pytest
 
 from hil.cli import main
 
@@ -90,3 +92,10 @@ def test_send_streams_a_short_lap_over_loopback(tmp_path, capsys):
     strokes = [tuple(layout.decode(g)[f"stroke{i}_mm"] for i in (1, 2, 3)) for g in got]
     assert len(strokes) > 100 and strokes[0] == (70, 70, 70) and strokes[-1] == (70, 70, 70)
     assert "overruns" in capsys.readouterr().out
+
+
+def test_hil_version_is_the_package_version(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"hil {metadata.version('motion-hil-bench')}"
