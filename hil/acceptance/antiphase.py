@@ -1,15 +1,22 @@
-"""The rear pair's antiphase instability: growth of the error that the commanded motion cannot explain.
+"""The rear pair's antiphase instability: growth of an error that the pair's own reference cannot explain.
 
 Seed 6.2's signature is the rear pair oscillating against each other with growing amplitude. The
-measure works on the antiphase tracking error (e2 - e3) / 2 and the antiphase commanded motion
-(c2 - c3) / 2, each as raw detrended peak-to-peak in 1 s windows (``signals.oscillation_growth``:
-nothing but a straight line is fitted). A window's error is *unexplained* when it exceeds twice
-the commanded peak-to-peak of the same window: a delayed or attenuated copy of a motion differs
-from it by at most twice its peak-to-peak, so more than that is not lag. The pair is **unstable**
-when an unexplained window reaches 10 mm and at least doubles a window 3 s or more before it:
-"its 1 s peak-to-peak at least doubles over 3 s or more and reaches at least 10 mm" (issue 8).
-A forced loss of tracking (the command asks for more than the pistons can give) is explained by
-the command and is not counted; window-to-window dips of a steady limit cycle do not matter.
+measure works on the antiphase tracking error (e2 - e3) / 2 of actual against the CMAX nominal,
+and on the antiphase nominal (n2 - n3) / 2 it is taken against, in 1 s windows:
+
+- the error's size in a window is its raw detrended peak-to-peak (``signals.oscillation_growth``:
+  nothing but a straight line is fitted);
+- a window is *unexplained* when its raw error peak-to-peak exceeds twice the range the nominal
+  swept over the window and the ``LOOKBACK_S`` before it: an output that follows its reference
+  with a delay up to that, or through a filter with a non-negative impulse response, stays inside
+  the range the reference swept, so its error cannot exceed twice that range;
+- a window is *quiet* when its error is at most ``QUIET_MM`` peak-to-peak: the oscillation died;
+- the pair is **unstable** when, inside one stretch free of quiet and of empty windows, an
+  unexplained window reaches 10 mm and is at least twice an unexplained window 3 s or more before
+  it: "its 1 s peak-to-peak at least doubles over 3 s or more and reaches at least 10 mm"
+  (issue 8), counted only on error the reference does not explain. A decaying ringing or an
+  oscillation that switches on at full size does not double; windows where the nominal itself
+  moves a lot are explained and neither count nor end the stretch.
 """
 from __future__ import annotations
 
@@ -22,8 +29,13 @@ from . import signals
 
 WINDOW_S = 1.0
 GROWTH_FACTOR, GROWTH_MIN_S, GROWTH_MIN_MM = 2.0, 3.0, 10.0
-#: a delayed or attenuated copy of a motion differs from it by at most this times its peak-to-peak
+#: an output within this delay of its reference stays inside the range the reference swept [s]:
+#: over ten times the lag of actual behind the CMAX nominal on the DR2 laps (0.013..0.020 s)
+LOOKBACK_S = 0.25
+#: a delayed or filtered copy of a reference differs from it by at most this times its range
 LAG_BOUND = 2.0
+#: an error inside +-0.25 mm (a quarter of the Table 3-1 tolerance) is not an oscillation [mm p2p]
+QUIET_MM = 0.5
 #: the frequency is counted over this long from where the error reached 10 mm [s]
 FREQ_SPAN_S = 10.0
 
@@ -33,8 +45,9 @@ class Antiphase:
     """Per-window antiphase error and command [mm], and the verdict (times in s on the input's axis)."""
 
     window_t: np.ndarray
-    error_p2p: np.ndarray
-    command_p2p: np.ndarray
+    error_p2p: np.ndarray        # detrended
+    reference_range: np.ndarray  # range of the nominal over the window and LOOKBACK_S before it
+    unexplained: np.ndarray
     unstable: bool
     from_s: float          # start of the window the growth is measured from (NaN if not unstable)
     from_mm: float
@@ -73,25 +86,48 @@ def zero_crossing_frequency(t: np.ndarray, x: np.ndarray, smooth_s: float = 1.0)
     return (len(times) - 1) / (2.0 * (times[-1] - times[0])) if len(times) >= 4 else math.nan
 
 
-def antiphase(t, e2_mm, e3_mm, c2_mm, c3_mm) -> Antiphase:
-    """The antiphase measure of a rear pair: errors e and commanded strokes c [mm] on time t [s]."""
+def _windows(t: np.ndarray, err: np.ndarray, ref: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per window: raw peak-to-peak of err, and range of ref over the window and LOOKBACK_S before it."""
+    raw, rng = np.full(starts.size, np.nan), np.full(starts.size, np.nan)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    for j, w0 in enumerate(starts):
+        i0, i1 = np.searchsorted(t, [w0, w0 + WINDOW_S - 0.5 * dt])
+        k0 = np.searchsorted(t, w0 - LOOKBACK_S)
+        e, r = err[i0:i1 + 1], ref[k0:i1 + 1]
+        e, r = e[np.isfinite(e)], r[np.isfinite(r)]
+        if e.size >= 3 and r.size:
+            raw[j], rng[j] = float(np.ptp(e)), float(np.ptp(r))
+    return raw, rng
+
+
+def _growth(e: np.ndarray, unexplained: np.ndarray, broken: np.ndarray) -> tuple[int, int] | None:
+    """First (i, k): unexplained windows of one unbroken stretch, k - i >= 3 s, e[k] >= 10 mm, e[k] >= 2 e[i]."""
+    m = int(math.ceil(GROWTH_MIN_S / WINDOW_S - 1e-9))
+    stretch = np.cumsum(broken)            # the stretch each window belongs to
+    for k in np.flatnonzero(unexplained & (np.nan_to_num(e) >= GROWTH_MIN_MM)):
+        cand = [i for i in range(0, k - m + 1)
+                if unexplained[i] and stretch[i] == stretch[k] and GROWTH_FACTOR * e[i] <= e[k]]
+        if cand:
+            return cand[0], int(k)
+    return None
+
+
+def antiphase(t, e2_mm, e3_mm, n2_mm, n3_mm) -> Antiphase:
+    """The antiphase measure of a rear pair: errors e (actual - nominal) and nominals n [mm] on time t [s]."""
     t = np.asarray(t, dtype=float)
     err = 0.5 * (np.asarray(e2_mm, dtype=float) - np.asarray(e3_mm, dtype=float))
-    cmd = 0.5 * (np.asarray(c2_mm, dtype=float) - np.asarray(c3_mm, dtype=float))
+    ref = 0.5 * (np.asarray(n2_mm, dtype=float) - np.asarray(n3_mm, dtype=float))
     ge = signals.oscillation_growth(t, err, WINDOW_S)
-    e, c, wt = ge.window_p2p, signals.oscillation_growth(t, cmd, WINDOW_S).window_p2p, ge.window_t
-    unexplained = np.isfinite(e) & np.isfinite(c) & (e > LAG_BOUND * c)
-    m = int(math.ceil(GROWTH_MIN_S / WINDOW_S - 1e-9))
-    found = None
-    for k in np.flatnonzero(unexplained & (np.nan_to_num(e) >= GROWTH_MIN_MM)):
-        earlier = e[: k - m + 1] if k - m >= 0 else e[:0]
-        if earlier.size and np.isfinite(earlier).any() and np.nanmin(earlier) * GROWTH_FACTOR <= e[k]:
-            found = (int(np.nanargmin(earlier)), int(k))
-            break
+    e, wt = ge.window_p2p, ge.window_t
+    raw, rng = _windows(t, err, ref, wt)
+    finite = np.isfinite(e) & np.isfinite(raw)
+    unexplained = finite & (raw > LAG_BOUND * np.nan_to_num(rng, nan=np.inf)) & (e > QUIET_MM)
+    broken = ~finite | (np.nan_to_num(e) <= QUIET_MM)
+    found = _growth(e, unexplained, broken)
     max_mm = float(np.max(e[unexplained])) if unexplained.any() else 0.0
     if found is None:
-        return Antiphase(wt, e, c, False, math.nan, math.nan, math.nan, math.nan, max_mm, math.nan)
+        return Antiphase(wt, e, rng, unexplained, False, math.nan, math.nan, math.nan, math.nan, max_mm, math.nan)
     i, k = found
     sel = (t >= wt[k]) & (t < wt[k] + FREQ_SPAN_S)      # from where it reached 10 mm
-    return Antiphase(wt, e, c, True, float(wt[i]), float(e[i]), float(wt[k]), float(e[k]), max_mm,
-                     zero_crossing_frequency(t[sel], err[sel]))
+    return Antiphase(wt, e, rng, unexplained, True, float(wt[i]), float(e[i]), float(wt[k]), float(e[k]),
+                     max_mm, zero_crossing_frequency(t[sel], err[sel]))

@@ -162,11 +162,11 @@ def _rear_pair(res: TestResult, run: BenchRun, sel: np.ndarray, both_live: np.nd
     e3 = np.where(both, rec["a3.actual_mm"][sel] - rec["a3.nominal_mm"][sel], np.nan)
     for k, e in ((2, e2), (3, e3)):
         res.measure(f"a{k}.rear_tracking_rms_mm", float(np.sqrt(np.nanmean(e ** 2))), "mm", informational=True)
-    ap = antiphase(t[sel], e2, e3, rec["a2.stroke_cmd_mm"][sel], rec["a3.stroke_cmd_mm"][sel])
+    ap = antiphase(t[sel], e2, e3, rec["a2.nominal_mm"][sel], rec["a3.nominal_mm"][sel])
     res.measure("rear.antiphase_p2p_max_mm", float(np.nanmax(ap.error_p2p)), "mm", informational=True,
                 description="largest raw detrended 1 s peak-to-peak of (e2 - e3) / 2")
     res.measure("rear.antiphase_unexplained_max_mm", ap.max_mm, "mm", informational=True,
-                description="largest window p2p above twice the commanded antiphase p2p of that window")
+                description="largest window p2p the antiphase nominal cannot explain (hil.acceptance.antiphase)")
     res.measure("rear.antiphase_from_mm", ap.from_mm, "mm", informational=True)
     res.measure("rear.antiphase_from_s", ap.from_s - run.lap_start_s, "s", informational=True,
                 description="lap time of the window the growth is measured from")

@@ -51,8 +51,8 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
                 f"rear-pair instability (seed 6.2): the antiphase tracking error (e2 - e3)/2 of actuators 2 and 3, "
                 f"raw peak-to-peak in 1 s windows, grows from {v['antiphase_from_mm']:.1f} mm at "
                 f"{v['antiphase_from_s']:.0f} s (lap time) to {v['antiphase_unexplained_max_mm']:.1f} mm, passing "
-                f"10 mm at {v['antiphase_10mm_at_s']:.0f} s, more than twice the antiphase motion commanded; "
-                f"zero-crossing frequency {v['antiphase_freq_hz']:.2f} Hz")
+                f"10 mm at {v['antiphase_10mm_at_s']:.0f} s, more than the antiphase nominal explains; "
+                f"crossing frequency {v['antiphase_freq_hz']:.2f} Hz")
     return run, result
 
 

@@ -58,21 +58,23 @@ STEP_HOLD_S = 2.0
 
 def rear_motion(cfg: RigConfig, load: LoadCase, motion: str = "sine", amplitude_mm: int = 10,
                 freq_hz: float = 0.25, seconds: float = 15.0, friction: bool = True) -> RearMotion:
-    """Rear pair in antiphase from 70 mm through three_axis.awl: a sine [mm, Hz], one step that is
-    held, or steps between +amplitude and -amplitude every ``STEP_HOLD_S`` s.
+    """Rear pair in antiphase through three_axis.awl: a sine [mm, Hz] or one held step from 70 mm,
+    or full steps between -amplitude and +amplitude every ``STEP_HOLD_S`` s (from -amplitude).
 
-    All three axes first stand at 70 mm with motion complete; ``friction=False`` makes the rear
+    All three axes first stand still with motion complete; ``friction=False`` makes the rear
     pair's seals frictionless (the front keeps its own).
     """
     if motion not in MOTIONS:
         raise ValueError(f"motion must be one of {MOTIONS}, got {motion!r}")
     rig = VirtualRig(Station.from_file(THREE_AXIS), cfg if friction else _rear_without_friction(cfg), "3dof", load)
     start_up(rig, 70, axes=(1, 2, 3))
+    # the repeated steps start from -amplitude, so that every step is a full one (2 x amplitude)
+    hold = (70, 70 - amplitude_mm, 70 + amplitude_mm) if motion == "steps" else (70, 70, 70)
     t_settle = rig.t_s
     while not rig.ready((1, 2, 3), motion_complete=True) or rig.t_s - t_settle < 1.0:
         if rig.t_s - t_settle > SETTLE_LIMIT_S:
-            raise TimeoutError(f"the axes did not settle at 70 mm within {SETTLE_LIMIT_S:g} s")
-        drive(rig, lambda t: (70, 70, 70), 0.1, record=False)
+            raise TimeoutError(f"the axes did not settle at {hold} mm within {SETTLE_LIMIT_S:g} s")
+        drive(rig, lambda t: hold, 0.1, record=False)
     t0 = rig.t_s
 
     def strokes(t: float) -> tuple[int, int, int]:
@@ -86,9 +88,9 @@ def rear_motion(cfg: RigConfig, load: LoadCase, motion: str = "sine", amplitude_
 
     tr = drive(rig, strokes, seconds)
     e = (tr.actual_m - tr.nominal_m) * 1e3
-    c = tr.target_m * 1e3
+    n = tr.nominal_m * 1e3
     m = leg_mass_matrix(load, rig.platform.platform_joints_m)
-    return RearMotion(antiphase(tr.t_s, e[:, 1], e[:, 2], c[:, 1], c[:, 2]), tuple(a.fault for a in rig.axes),
+    return RearMotion(antiphase(tr.t_s, e[:, 1], e[:, 2], n[:, 1], n[:, 2]), tuple(a.fault for a in rig.axes),
                       float(m[1, 1] - m[1, 2]), float(np.abs(e[:, 0]).max()))
 
 

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from hil.acceptance.antiphase import GROWTH_MIN_MM
 from hil.acceptance.rear_pair import rear_motion
 from hil.axis.measure import drive, start_up
 from hil.rig import VirtualRig
@@ -58,7 +59,7 @@ def test_with_a_driver_the_rear_pair_is_unstable_on_antiphase_roll_steps(repo):
     driver = rear_motion(cfg, cfg.load_case("driver"), motion="steps", seconds=20.0)
     empty = rear_motion(cfg, cfg.load_case("empty"), motion="steps", seconds=20.0)
     assert driver.unstable and driver.antiphase.reach_mm >= 10.0, driver.antiphase.error_p2p
-    assert not empty.unstable and np.nanmax(empty.antiphase.error_p2p) < 6.0, empty.antiphase.error_p2p
+    assert not empty.unstable and np.nanmax(empty.antiphase.error_p2p) < GROWTH_MIN_MM, empty.antiphase.error_p2p
     assert driver.faults == empty.faults == (None, None, None) and driver.front_max_mm <= 2.0
 
 

@@ -1,4 +1,7 @@
-"""The rear-pair instability measure (hil.acceptance.antiphase) on signals built by hand."""
+"""The rear-pair instability measure (hil.acceptance.antiphase) on signals built by hand.
+
+e is the antiphase error (actual - nominal), n the antiphase nominal it is taken against [mm].
+"""
 from __future__ import annotations
 
 import math
@@ -9,52 +12,56 @@ import pytest
 from hil.acceptance.antiphase import antiphase, zero_crossing_frequency
 
 DT = 0.002
-T = np.arange(0.0, 12.0, DT)
+T = np.arange(0.0, 20.0, DT)
+ZERO = np.zeros_like(T)
 
 
-def _pair(error_mm: np.ndarray, command_mm: np.ndarray):
-    """e2, e3, c2, c3 whose antiphase halves are error_mm and command_mm (in-phase parts added)."""
-    common = 5.0 * np.sin(2 * math.pi * 0.3 * T)      # in-phase motion must not count
-    return common + error_mm, common - error_mm, 70 + common + command_mm, 70 + common - command_mm
+def _ap(err_mm: np.ndarray, nominal_mm: np.ndarray, t: np.ndarray = T):
+    """antiphase() of a pair whose antiphase halves are err_mm and nominal_mm (in-phase motion added)."""
+    common = 5.0 * np.sin(2 * math.pi * 0.3 * t)      # in-phase motion must not count
+    return antiphase(t, common + err_mm, common - err_mm, 70 + common + nominal_mm, 70 + common - nominal_mm)
 
 
-def test_growing_oscillation_with_no_commanded_antiphase_is_unstable():
-    amp = 0.25 * np.exp(T / 2.0)                        # 0.5 mm p2p -> 16 mm p2p by 7 s
-    err = np.minimum(amp, 8.0) * np.sin(2 * math.pi * 1.2 * T)
-    r = antiphase(T, *_pair(err, np.zeros_like(T)))
-    assert r.unstable
-    assert r.reach_mm >= 10.0 and r.reach_mm >= 2.0 * r.from_mm
-    assert r.reach_s - r.from_s >= 3.0
-    # 2 A e^(t/2) first reaches 10 mm p2p at t = 2 ln(20) = 6.0 s (window starts at whole seconds)
+def test_growing_oscillation_with_a_still_nominal_is_unstable():
+    err = np.clip(0.25 * np.exp(T / 2.0), 0.0, 8.0) * np.sin(2 * math.pi * 1.2 * T)   # 0.5 -> 16 mm p2p
+    r = _ap(err, ZERO)
+    assert r.unstable and r.reach_mm >= 10.0 and r.reach_mm >= 2.0 * r.from_mm and r.reach_s - r.from_s >= 3.0
+    # 2 A e^(t/2) first reaches 10 mm p2p at t = 2 ln(20) = 6.0 s (windows start on whole seconds)
     assert 5.0 <= r.reach_s <= 7.0, r.reach_s
     assert r.freq_hz == pytest.approx(1.2, abs=0.06)
 
 
-def test_steady_oscillation_does_not_grow():
-    err = 6.0 * np.sin(2 * math.pi * 1.2 * T)           # 12 mm p2p from the start
-    r = antiphase(T, *_pair(err, np.zeros_like(T)))
+def test_oscillations_that_do_not_grow_are_not_instabilities():
+    late = np.clip(T - 5.0, 0.0, None)
+    decaying = np.where(T >= 5.0, 10.0 * np.exp(-0.1 * late) * np.sin(2 * math.pi * 1.2 * late), 0.0)
+    switched_on = np.where(T >= 5.0, 6.0 * np.sin(2 * math.pi * 1.2 * T), 0.0)
+    for err in (decaying, switched_on, 6.0 * np.sin(2 * math.pi * 1.2 * T)):
+        r = _ap(err, ZERO)
+        assert not r.unstable, r.error_p2p
     # a whole-ish number of periods per window reads up to 2.34 A once the line is removed (docs/report.md)
-    assert not r.unstable and 11.5 <= r.max_mm <= 2.34 * 6.0
+    assert 11.5 <= _ap(6.0 * np.sin(2 * math.pi * 1.2 * T), ZERO).max_mm <= 2.34 * 6.0
 
 
-def test_forced_loss_of_tracking_is_explained_by_the_command():
-    """A stable tracker whose antiphase command ramps up: the error grows 0 -> 12 mm p2p, but never
-    beyond twice the commanded antiphase motion of its window, so it is not an instability."""
-    ramp = np.minimum(T / 8.0, 1.0)
-    cmd = 10.0 * ramp * np.sin(2 * math.pi * 1.2 * T)
-    err = 0.6 * cmd                                      # lag/attenuation-sized error
-    r = antiphase(T, *_pair(err, cmd))
-    assert not r.unstable and r.max_mm == 0.0
-    r_free = antiphase(T, *_pair(err, np.zeros_like(T)))   # the same error with no command is unstable
-    assert r_free.unstable
+def test_a_delayed_copy_of_a_moving_nominal_is_explained():
+    """A stable actual that follows a large antiphase nominal 0.2 s late (ten times the lag measured on
+    the laps): its error, up to 2 x 20 mm p2p, is never unexplained; with the nominal still it would be."""
+    for f_hz in (0.2, 0.4, 1.0):
+        nominal = 20.0 * np.sin(2 * math.pi * f_hz * T) * np.clip(T / 8.0, 0.0, 1.0)
+        delayed = np.interp(T - 0.2, T, nominal, left=0.0)
+        r = _ap(delayed - nominal, nominal)
+        assert not r.unstable and not r.unexplained.any(), (f_hz, r.error_p2p, r.reference_range)
+    assert _ap(delayed - nominal, ZERO).unstable
 
 
-def test_nan_where_setpoints_were_not_live():
-    amp = 0.25 * np.exp(T / 2.0)
-    err = np.minimum(amp, 8.0) * np.sin(2 * math.pi * 1.2 * T)
-    err[T > 9.0] = np.nan
-    r = antiphase(T, *_pair(err, np.zeros_like(T)))
-    assert r.unstable and np.isnan(r.error_p2p[-1])
+def test_quiet_or_empty_windows_end_a_stretch():
+    err = np.clip(0.25 * np.exp(T / 2.0), 0.0, 8.0) * np.sin(2 * math.pi * 1.2 * T)
+    gap = err.copy()
+    gap[(T >= 3.0) & (T < 4.0)] = np.nan           # an empty window between the start and the growth
+    r = _ap(gap, ZERO)
+    assert r.unstable and r.from_s >= 4.0, r      # measured from after the gap only
+    quiet = err.copy()
+    quiet[(T >= 5.0) & (T < 6.0)] = 0.0            # it died at 5 s and came back at 10 mm: no doubling since
+    assert _ap(err, ZERO).unstable and not _ap(quiet, ZERO).unstable
 
 
 def test_zero_crossing_frequency_ignores_ripple():
