@@ -1,0 +1,56 @@
+"""RealtimeLoop on a fake clock: deadlines, overruns and the scan slots they skip (no real time)."""
+from __future__ import annotations
+
+from plc_emulator.realtime import RealtimeLoop
+
+
+class FakeClock:
+    """Monotonic time that moves only when the loop waits or a scan takes time."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+    def wait(self, fds, timeout_s: float):
+        self.now += timeout_s
+        return []
+
+
+class Server:
+    def __init__(self):
+        self.calls = 0
+
+    def serve_pending(self) -> int:
+        self.calls += 1
+        return 0
+
+
+def test_scans_on_deadlines_and_counts_missed_slots():
+    clock, server = FakeClock(), Server()
+    scans: list[float] = []
+
+    def step(t: float) -> None:
+        scans.append(t)
+        if len(scans) == 10:
+            clock.now += 0.0075        # the scan at 18 ms takes 7.5 ms: it ends at 25.5 ms
+
+    loop = RealtimeLoop(step, 0.002, [server], clock=clock, wait=clock.wait)
+    loop.run(0.1)
+    st = loop.stats
+    # the slots of 20, 22 and 24 ms have passed: one late scan at 25.5 ms stands for the 24 ms slot
+    # (5.5 ms late), the 20 and 22 ms slots are missed, and the next scan is on the 26 ms deadline
+    assert st.overruns == 1 and st.missed_scans == 2, st
+    assert st.scans == 50 - 2, st                          # 0.1 s at 2 ms, less the missed slots
+    assert abs(scans[1] - 0.002) < 1e-12 and abs(scans[9] - 0.018) < 1e-12
+    assert abs(scans[10] - 0.0255) < 1e-12 and abs(scans[11] - 0.026) < 1e-12
+    assert abs(st.max_late_s - 0.0055) < 1e-12
+    assert server.calls >= st.scans                        # served after every scan (bounded per call)
+
+
+def test_no_overrun_when_scans_are_quick():
+    clock = FakeClock()
+    loop = RealtimeLoop(lambda t: None, 0.002, [Server()], clock=clock, wait=clock.wait)
+    loop.run(0.05)
+    assert loop.stats.overruns == 0 and loop.stats.missed_scans == 0 and loop.stats.scans == 25
