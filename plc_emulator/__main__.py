@@ -2,9 +2,10 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 
-from .config_errors import port_arg
+from .config_errors import duration_arg, port_arg
 from .loopback import LoopbackModule
 from .net.easyip_server import EasyIpServer
 from .net.receive import UdpReceiver
@@ -26,12 +27,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bind", default="127.0.0.1", help="address to bind both sockets (default 127.0.0.1)")
     p.add_argument("--udp-port", type=port_arg, default=None,
                    help="UDP port for frames (default: udp_port of the frame YAML, 1024)")
-    p.add_argument("--easyip-port", type=int, default=995, help="EasyIP UDP port (default 995)")
+    p.add_argument("--easyip-port", type=port_arg, default=995,
+                   help="EasyIP UDP port (default 995, which needs root; 0 picks a free one)")
     p.add_argument("--scan-ms", type=float, default=2.0, help="scan period in ms (default 2)")
     p.add_argument("--frame-yaml", default=str(DEFAULT_FRAME_YAML), help="frame layout (receive base, port)")
     p.add_argument("--loopback", type=int, default=0, metavar="N",
                    help="plug N ideal loopback CMAX stand-ins into slots 1..N (default 0: bare slots)")
-    p.add_argument("--duration", type=float, default=float("inf"), help="stop after this many seconds")
+    p.add_argument("--duration", type=duration_arg, default=float("inf"), help="stop after this many seconds")
     p.add_argument("--quiet", action="store_true", help="no status line")
     return p
 
@@ -63,12 +65,20 @@ def main(argv: list[str] | None = None) -> int:
             receiver.close()
         return 2
     except (OSError, OverflowError) as exc:
+        hint = ("; ports below 1024 need root: pass --easyip-port 0 (a free port) or one above 1023"
+                if getattr(exc, "errno", None) == errno.EACCES else "")
         print(f"error: cannot open the sockets on --bind {args.bind} (--udp-port {port}, --easyip-port "
-              f"{args.easyip_port}): {getattr(exc, 'strerror', None) or exc}", file=sys.stderr)
+              f"{args.easyip_port}): {getattr(exc, 'strerror', None) or exc}{hint}", file=sys.stderr)
         if receiver is not None:
             receiver.close()
         return 2
-    for k in range(1, min(args.loopback, len(station.slots)) + 1):
+    if not 0 <= args.loopback <= len(station.slots):
+        print(f"error: --loopback {args.loopback} must be within 0..{len(station.slots)} (the station's slots)",
+              file=sys.stderr)
+        receiver.close()
+        easyip.close()
+        return 2
+    for k in range(1, args.loopback + 1):
         station.plug(k, LoopbackModule(keep_history=False))
     loop = RealtimeLoop(station.scan, args.scan_ms / 1000.0, [easyip])
     loop.stop_on_signals()

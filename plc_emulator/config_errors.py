@@ -15,6 +15,17 @@ def port_arg(text: str) -> int:
     return v
 
 
+def duration_arg(text: str) -> float:
+    """argparse type: a duration > 0 s; 'inf' runs until stopped; NaN is refused."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not v > 0:        # also false for NaN
+        raise argparse.ArgumentTypeError(f"{text!r} must be > 0 s (or inf)")
+    return v
+
+
 def yaml_error(file: str, exc) -> str:
     """One line for a YAML syntax error: ``file:line:col: not valid YAML (problem)``."""
     mark = getattr(exc, "problem_mark", None)
