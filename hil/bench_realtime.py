@@ -286,6 +286,8 @@ def cmd_bench(args) -> int:
     res.measure("frames.sent", stats.frames, "1", informational=True)
     # overruns depend on the load of the sending machine, not on the rig: reported, not judged
     res.measure("sender.overruns", stats.overruns, "1", informational=True)
+    res.measure("sender.dropped_late", stats.dropped_late, "1", informational=True,
+                description="frames whose slot had passed by more than a period: dropped, not sent in a burst")
     res.measure("sender.jitter_p99_ms", stats.jitter()["p99_ms"], "ms", informational=True)
     n_reads = len(poller.rows) + poller.timeouts + poller.errors
     res.measure("easyip.read_fraction", len(poller.rows) / max(n_reads, 1), "1", 0.9, None,

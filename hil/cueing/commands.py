@@ -35,7 +35,8 @@ def cmd_send(args) -> int:
         return _fail(str(exc))
     stats = send(source, (addr, port))
     j = stats.jitter()
-    print(f"sent {stats.frames} frames to {addr}:{port}; overruns {stats.overruns}; period jitter "
+    print(f"sent {stats.frames} frames to {addr}:{port}; overruns {stats.overruns}, late frames dropped "
+          f"{stats.dropped_late}; period jitter "
           f"p50 {j['p50_ms']:.3f} ms p99 {j['p99_ms']:.3f} ms max {j['max_ms']:.3f} ms"
           + ("; interrupted, rig parked at 70 mm" if stats.interrupted else "")
           + f"; telemetry counts {source.stream.counts}")

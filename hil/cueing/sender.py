@@ -49,6 +49,7 @@ class SendStats:
 
     frames: int = 0
     overruns: int = 0
+    dropped_late: int = 0      # frames whose deadline had passed by more than a period: not sent
     interrupted: bool = False
     lateness_s: list = field(default_factory=list)
     send_times_s: list = field(default_factory=list)
@@ -96,19 +97,27 @@ def send(source: FrameSource, addr: tuple[str, int], clock=time.monotonic, sleep
     t0 = clock()
     k = 0
 
+    pending: list[bytes] = []   # the last frame, if it was dropped (the final state must still arrive)
+
     def emit(data: bytes) -> None:
         nonlocal k
         deadline = t0 + k * DT_S
         _sleep_until(deadline, clock, sleep, spin)
         now = clock()
         late = now - deadline
+        k += 1
         if late > DT_S:
+            # its slot has passed: a late frame is dropped, not queued, so a stall is not followed
+            # by a burst of the backlog (the next frame on time carries the current stroke)
             stats.overruns += 1
+            stats.dropped_late += 1
+            pending[:] = [data]
+            return
+        pending.clear()
         sock.sendto(data, addr)
         stats.lateness_s.append(max(late, 0.0))
         stats.send_times_s.append(now)
         stats.frames += 1
-        k += 1
 
     try:
         try:
@@ -122,6 +131,9 @@ def send(source: FrameSource, addr: tuple[str, int], clock=time.monotonic, sleep
             stats.interrupted = True
             for fr in source.park():
                 emit(fr.frame_bytes)
+        if pending:                     # the last frame was dropped: send it now, late
+            sock.sendto(pending[0], addr)
+            stats.frames += 1
     finally:
         if show:
             sys.stderr.write("\n")

@@ -153,3 +153,19 @@ def test_real_loopback_socket_carries_the_frames():
         rx.close()
     assert len(got) == 60 and all(len(g) == LAYOUT.size for g in got)
     assert LAYOUT.decode(got[0])["stroke1_mm"] == 70
+
+
+def test_after_a_stall_late_frames_are_dropped_not_sent_as_a_burst():
+    """Issue 12, item 5: the sender is held up 2 s at frame 100. The ~200 frames whose slots passed
+    are dropped and counted; no two frames leave closer than a period apart; the stream then goes on
+    on its absolute deadlines."""
+    fc = FakeClock()
+    fc.extra = {100: 2.0}           # one sleep takes 2 s more
+    sock = FakeSock(fc)
+    st = send(FrameSource("synthetic", "3dof"), ("127.0.0.1", 1024), clock=fc.clock, sleep=fc.sleep,
+              sock=sock, progress=False, max_frames=600)
+    times = np.array([t for t, _ in sock.sent])
+    assert 195 <= st.dropped_late <= 202, st.dropped_late
+    assert st.frames == len(sock.sent) == 600 - st.dropped_late
+    assert np.diff(times).min() >= 0.01 - 1e-9                     # no burst
+    assert times[-1] - times[0] == pytest.approx(0.01 * 599, abs=1e-9)
