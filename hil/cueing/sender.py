@@ -50,6 +50,7 @@ class SendStats:
     frames: int = 0
     overruns: int = 0
     dropped_late: int = 0      # frames whose deadline had passed by more than a period: not sent
+    interrupts_while_parking: int = 0   # further Ctrl-C during the park: the park goes on to the end
     interrupted: bool = False
     lateness_s: list = field(default_factory=list)
     send_times_s: list = field(default_factory=list)
@@ -79,6 +80,19 @@ def _sleep_until(deadline: float, clock, sleep, spin: bool) -> None:
             return
         else:
             sleep(left)
+
+
+def _park(source: FrameSource, emit, stats: SendStats) -> None:
+    """Send the park ramp to the 70 mm zero point to its end: a further Ctrl-C is counted, not obeyed
+    (a rig left mid-ramp is worse than a second's wait); the frame it interrupted is sent again."""
+    frames = list(source.park())
+    i = 0
+    while i < len(frames):
+        try:
+            emit(frames[i].frame_bytes)
+            i += 1
+        except KeyboardInterrupt:
+            stats.interrupts_while_parking += 1
 
 
 def send(source: FrameSource, addr: tuple[str, int], clock=time.monotonic, sleep=time.sleep,
@@ -129,8 +143,7 @@ def send(source: FrameSource, addr: tuple[str, int], clock=time.monotonic, sleep
                     break
         except KeyboardInterrupt:
             stats.interrupted = True
-            for fr in source.park():
-                emit(fr.frame_bytes)
+            _park(source, emit, stats)
         if pending:                     # the last frame was dropped: send it now, late
             sock.sendto(pending[0], addr)
             stats.frames += 1

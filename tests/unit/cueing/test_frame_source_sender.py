@@ -169,3 +169,31 @@ def test_after_a_stall_late_frames_are_dropped_not_sent_as_a_burst():
     assert st.frames == len(sock.sent) == 600 - st.dropped_late
     assert np.diff(times).min() >= 0.01 - 1e-9                     # no burst
     assert times[-1] - times[0] == pytest.approx(0.01 * 599, abs=1e-9)
+
+
+class InterruptingSock(FakeSock):
+    """Raises KeyboardInterrupt before the sends numbered in ``at`` (Ctrl-C pressed again and again)."""
+
+    def __init__(self, clock, at):
+        super().__init__(clock)
+        self.at = set(at)
+
+    def sendto(self, data, addr):
+        if len(self.sent) in self.at:
+            self.at.discard(len(self.sent))
+            raise KeyboardInterrupt
+        self.sent.append((self.clock.now, data))
+
+
+def test_further_ctrl_c_during_the_park_do_not_leave_the_rig_mid_ramp():
+    """Issue 12, item 3: Ctrl-C at frame 2000, then twice more while parking: the park ends at the
+    70 mm zero point anyway, the extra interrupts are counted, and the ramp has no jump."""
+    fc = FakeClock()
+    sock = InterruptingSock(fc, at=(2000, 2010, 2025))
+    st = send(FrameSource("synthetic", "appendix-d"), ("127.0.0.1", 1024), clock=fc.clock, sleep=fc.sleep,
+              sock=sock, progress=False)
+    assert st.interrupted and st.interrupts_while_parking == 2
+    last = LAYOUT.decode(sock.sent[-1][1])
+    assert (last["stroke1_mm"], last["stroke2_mm"], last["stroke3_mm"]) == (70, 70, 70)
+    park = np.array([[LAYOUT.decode(d)[f"stroke{i}_mm"] for i in (1, 2, 3)] for _, d in sock.sent[1990:]], float)
+    assert np.abs(np.diff(park, axis=0)).max() <= 2
