@@ -73,6 +73,10 @@ def cmd_rig(args) -> int:
 
     loop = RealtimeLoop(step, rig.scan_s, [easyip])
     loop.stop_on_signals()
+    from plc_emulator.net.easyip_server import exposure_warning
+    warning = exposure_warning(args.bind)
+    if warning:
+        print(warning, file=sys.stderr)
     print(f"hil rig: {program} ({args.platform}) | frames udp://{args.bind}:{udp.port} | "
           f"EasyIP udp://{args.bind}:{easyip.port} | scan {rig.scan_s * 1e3:g} ms", flush=True)
 

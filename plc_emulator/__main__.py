@@ -7,7 +7,7 @@ import sys
 
 from .config_errors import duration_arg, port_arg
 from .loopback import LoopbackModule
-from .net.easyip_server import EasyIpServer
+from .net.easyip_server import EasyIpServer, exposure_warning
 from .net.receive import UdpReceiver
 from .realtime import RealtimeLoop
 from .receive_config import DEFAULT_FRAME_YAML, ConfigError, load_receive_config
@@ -80,6 +80,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     for k in range(1, args.loopback + 1):
         station.plug(k, LoopbackModule(keep_history=False))
+    warning = exposure_warning(args.bind)
+    if warning:
+        print(warning, file=sys.stderr)
     loop = RealtimeLoop(station.scan, args.scan_ms / 1000.0, [easyip])
     loop.stop_on_signals()
     print(f"plc_emulator: {args.program} | frames udp://{args.bind}:{receiver.port} | "

@@ -1,6 +1,7 @@
 """EasyIP over a UDP socket: serve every pending packet between scans, and a small blocking client."""
 from __future__ import annotations
 
+import ipaddress
 import select
 import socket
 
@@ -10,6 +11,18 @@ from .easyip import EasyIpStats, Header, answer_words, handle, request_packet, s
 #: packets answered per call of :meth:`EasyIpServer.serve_pending`: a flood of requests cannot hold
 #: off the next scan (the rest wait in the socket for the next call and are counted as deferred)
 MAX_PACKETS_PER_CALL = 16
+
+
+def exposure_warning(bind: str) -> str | None:
+    """A warning for a bind address other than loopback: EasyIP has no authentication."""
+    try:
+        loopback = ipaddress.ip_address(socket.gethostbyname(bind)).is_loopback
+    except (OSError, ValueError):
+        loopback = False
+    if loopback:
+        return None
+    return (f"warning: --bind {bind} is not loopback: EasyIP has no authentication, so anyone who can reach "
+            "this address can write any output word (including the CMAX setpoints)")
 
 
 class EasyIpServer:
@@ -65,14 +78,19 @@ class EasyIpClient:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.settimeout(timeout_s)
         self.counter = 0
+        self.ignored = 0      # datagrams from another address, too short, or with another counter
 
     def _exchange(self, packet: bytes) -> bytes:
         self.sock.sendto(packet, self.addr)
         while True:
-            data = self.sock.recv(2048)
+            data, peer = self.sock.recvfrom(2048)
+            if peer[0] != self.addr[0] or peer[1] != self.addr[1] or len(data) < 20:
+                self.ignored += 1        # not an answer of the PLC we asked: never taken for one
+                continue
             h = Header.unpack(data)
             if h.counter == self.counter:
                 return data
+            self.ignored += 1
 
     def read(self, typ: int, offset: int, size: int) -> list[int]:
         """Read ``size`` words; raises OSError on timeout, RuntimeError on an EasyIP error code."""

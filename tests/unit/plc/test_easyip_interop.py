@@ -156,3 +156,34 @@ def test_a_flood_of_read_requests_does_not_stop_the_scans():
     assert rate_flood >= 0.9 * rate_quiet, (rate_flood, rate_quiet)
     assert rate_flood >= 0.5 / period_s, rate_flood              # and not a machine that cannot scan at all
     assert server.stats.requests > 5_000 and server.stats.deferred_calls > 0, server.stats
+
+
+def test_a_non_loopback_bind_is_warned_about():
+    from plc_emulator.net.easyip_server import exposure_warning
+    assert exposure_warning("127.0.0.1") is None and exposure_warning("localhost") is None
+    w = exposure_warning("0.0.0.0")
+    assert w and "not loopback" in w and "no authentication" in w
+
+
+def test_the_client_ignores_datagrams_from_another_address():
+    """An answer must come from the address asked: a stray datagram to the client's port is ignored."""
+    m = Memory()
+    m.write_words("O", 128, [9, 8])
+    server = EasyIpServer(m, "127.0.0.1", 0)
+    client = EasyIpClient("127.0.0.1", server.port, timeout_s=2.0)
+    stray = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        fake = Header(flags=FLAG_RESPONSE, counter=1, send_type=TYPE_OUTPUT, send_size=2, send_offset=128)
+        th = threading.Thread(target=lambda: [server.serve_pending() or time.sleep(0.01) for _ in range(100)],
+                              daemon=True)
+        # the client's port is known only after its first send: send the stray answer once it exists
+        client.sock.sendto(b"", ("127.0.0.1", server.port))   # binds the client's socket (dropped as short)
+        stray.sendto(pack_packet(fake, [666, 666]), client.sock.getsockname())
+        th.start()
+        assert client.read(TYPE_OUTPUT, 128, 2) == [9, 8]
+        assert client.ignored >= 1
+    finally:
+        th.join(3.0)
+        stray.close()
+        client.close()
+        server.close()
