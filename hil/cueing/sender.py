@@ -108,13 +108,15 @@ def send(source: FrameSource, addr: tuple[str, int], clock=time.monotonic, sleep
     stats = SendStats()
     show = progress if progress is not None else sys.stderr.isatty()
     total = len(source.result.t_s)
-    t0 = clock()
+    t0 = None      # the clock starts with the first frame: a source slow to yield it costs no frames
     k = 0
 
     pending: list[bytes] = []   # the last frame, if it was dropped (the final state must still arrive)
 
     def emit(data: bytes) -> None:
-        nonlocal k
+        nonlocal k, t0
+        if t0 is None:
+            t0 = clock()
         deadline = t0 + k * DT_S
         _sleep_until(deadline, clock, sleep, spin)
         now = clock()
