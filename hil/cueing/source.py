@@ -64,6 +64,9 @@ class FrameSource:
                              "it cannot be sent to the 3-actuator rig")
         self.layout = layout if isinstance(layout, FrameLayout) else load_layout(layout)
         self.result: CueResult = self.mode.run(self.stream)
+        # every lap frame's fields as Python values now: iterating (in real time) does no bulk work
+        self._rows = list(zip(map(tuple, self.result.frame_strokes.tolist()), self.result.frame_pose.tolist(),
+                              map(tuple, self.result.pose[:, :3].tolist())))
         self.ramp = ramp
         self.last_strokes = (ZERO_POINT_MM,) * 3
 
@@ -87,14 +90,10 @@ class FrameSource:
                 t = fr.t_s
                 yield fr
             t += DT_S
-        strokes_all = r.frame_strokes.tolist()
-        words_all = r.frame_pose.tolist()
-        pose_all = r.pose[:, :3].tolist()
-        for k in range(len(strokes_all)):
-            strokes = tuple(strokes_all[k])
+        for k, (strokes, words, pose) in enumerate(self._rows):
             self.last_strokes = strokes
-            yield Frame(t + DT_S * k, tuple(pose_all[k]), strokes, self.encode(strokes, words_all[k]), "lap")
-        t += DT_S * len(strokes_all)
+            yield Frame(t + DT_S * k, pose, strokes, self.encode(strokes, words), "lap")
+        t += DT_S * len(self._rows)
         if self.ramp:
             yield from self._ramp_frames(self.last_strokes, (ZERO_POINT_MM,) * 3, t - DT_S, "ramp-out")
 
