@@ -4,27 +4,18 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+
+from plc_emulator.config_errors import duration_arg
+
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 REPO = Path(__file__).resolve().parent.parent
 LAP_HELP = ("'synthetic' (the project's generated lap), a Codemasters capture (.f32le or .npz, e.g. "
             "../shared/telemetry/dr2_noorinbee/raw/dr2_r5turbo_noorinbee_final.npz) or a CSV in physical units")
 
 
-
 def _fail(msg: str) -> int:
     print(f"hil: error: {msg}", file=sys.stderr)
     return EXIT_BAD_INPUT
-
-
-def positive(text: str) -> float:
-    """argparse type: a duration > 0 s."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"{v:g} must be > 0")
-    return v
 
 
 def input_errors() -> tuple:
@@ -154,7 +145,7 @@ def register(sub) -> None:
                    "three_axis.awl for 3dof)")
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
     add_load_option(p, "driver")
-    p.add_argument("--duration", type=positive, default=None, help="use only the first S seconds of the lap")
+    p.add_argument("--duration", type=duration_arg, default=None, help="use only the first S seconds of the lap")
     p.add_argument("--report", default="build/hil/lap", help="report directory (default build/hil/lap)")
     add_fault_options(p)
     p.set_defaults(func=cmd_lap)

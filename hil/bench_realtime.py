@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from plc_emulator.config_errors import port_arg
+from plc_emulator.config_errors import duration_arg, port_arg
 
 from .bench_commands import EXIT_FAIL, LAP_HELP, _fail, _print_result, _startup_failed, add_fault_options, \
-    add_load_option, faults_from, input_errors, positive
+    add_load_option, faults_from, input_errors
 
 ZERO_POINT_MM = 70.0
 PARK_BAND_MM = 1.0 + 0.8
@@ -337,7 +337,7 @@ def register_realtime(sub) -> None:
     p.add_argument("--bind", default="127.0.0.1", help="address for both sockets (default 127.0.0.1)")
     p.add_argument("--udp-port", type=port_arg, default=1024, help="frame port (default 1024; 0 picks a free one)")
     p.add_argument("--easyip-port", type=port_arg, default=995, help="EasyIP port (default 995; 0 picks a free one)")
-    p.add_argument("--duration", type=positive, default=float("inf"), help="stop after S seconds")
+    p.add_argument("--duration", type=duration_arg, default=float("inf"), help="stop after S seconds")
     p.add_argument("--quiet", action="store_true", help="no status line")
     add_fault_options(p, sender=False)
     p.set_defaults(func=cmd_rig)
@@ -356,6 +356,6 @@ def register_realtime(sub) -> None:
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML for the virtual run")
     add_load_option(p, "driver")
-    p.add_argument("--duration", type=positive, default=None, help="use only the first S seconds of the lap")
+    p.add_argument("--duration", type=duration_arg, default=None, help="use only the first S seconds of the lap")
     p.add_argument("--report", default="build/hil/bench", help="report directory")
     p.set_defaults(func=cmd_bench)
