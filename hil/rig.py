@@ -14,7 +14,7 @@ from .axis.cmax import Cmax
 from .axis.fhpp import S_ACK, S_MC, S_REF
 from .axis.integrator import advance
 from .platform import Platform
-from .platform_body import B_Q, LoadCase, body_params, resting_state
+from .platform_body import LoadCase, body_params, resting_state
 from .rig_config import RigConfig, load_rig_config
 
 DEFAULT_RIG = Path(__file__).resolve().parent.parent / "fixtures" / "rig.yaml"
@@ -152,7 +152,3 @@ class VirtualRig:
             S[:, L.S_P1], S[:, L.S_P2], S[:, L.S_SPOOL], C[:, L.C_U], C[:, L.C_MODE].astype(int),
             C[:, L.C_SWITCHES].astype(int), S[:, L.S_FC],
             np.array([ax.status_word for ax in self.axes]), words, self.B.copy())
-
-    def pose(self) -> tuple[float, float, float]:
-        """The platform body's heave [m, from the lower stops], roll and pitch [rad] now."""
-        return float(self.B[B_Q]), float(self.B[B_Q + 1]), float(self.B[B_Q + 2])
