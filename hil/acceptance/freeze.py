@@ -143,9 +143,10 @@ def _axis_intervals(recording: Recorder, k: int, arrive: np.ndarray, min_s: floa
     return out
 
 
-def following_mask(recording: Recorder, axes) -> np.ndarray:
-    """Per sample: True where some driven axis was seen following its frames (setpoints live)."""
-    arrive = arriving(recording)
+def following_mask(recording: Recorder, axes, arrive: np.ndarray | None = None) -> np.ndarray:
+    """Per sample: True where some driven axis was seen following its frames (setpoints live);
+    ``arrive`` is :func:`arriving` of the recording when the caller has it already."""
+    arrive = arriving(recording) if arrive is None else arrive
     live = np.zeros(len(recording), dtype=bool)
     for k in axes:
         idx, stuck = _evidence(recording, k, arrive)
@@ -208,7 +209,8 @@ def frozen_intervals(recording: Recorder, axes, min_s: float = MIN_FROZEN_S,
         return []
     lap0 = float(recording.metadata.get("lap_start_s", 0.0) if lap_start_s is None else lap_start_s)
     t, received = recording.t, recording["plc.frames_received"]
-    arrive, live = arriving(recording), following_mask(recording, axes)
+    arrive = arriving(recording)
+    live = following_mask(recording, axes, arrive)
     out = []
     for k in axes:
         for i0, i1, to_end in _axis_intervals(recording, k, arrive, min_s):
