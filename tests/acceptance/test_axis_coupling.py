@@ -55,6 +55,8 @@ def test_with_a_driver_the_rear_pair_is_unstable_on_antiphase_roll_steps(repo):
     """Issue 8 / seed 6.2 with friction: +-10 mm antiphase roll steps of the rear pair every 2 s.
     With a driver the error keeps 12..17 mm peak-to-peak even in the windows in which nothing is
     commanded (unstable by the criterion); on the empty rig it settles to 0 between the steps."""
+    # the 2 s between steps is a choice: with 3 s the driver's pair misses the CMAX's 2000 ms
+    # position-control timeout and the program freezes the platform, which ends the test (README)
     cfg = load_rig_config(repo / "fixtures/rig.yaml")
     driver = rear_motion(cfg, cfg.load_case("driver"), motion="steps", seconds=20.0)
     empty = rear_motion(cfg, cfg.load_case("empty"), motion="steps", seconds=20.0)

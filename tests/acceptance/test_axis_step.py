@@ -24,6 +24,8 @@ def test_step_10_to_70(axis):
     assert res.outcome == "PASS", res.render_table()
     assert 1.1 <= v["time_in_band_s"] <= 1.7, v                 # seed: response 1.4 s (+-0.3 s)
     assert -1.0 <= v["final_error_mm"] < 0.0, v                # stops short, inside the tolerance
+    # a calibration check, not validation: deadband_compensation and its velocity were fitted
+    # jointly to these three final errors (README, Calibration); it guards the fit against drift
     assert abs(v["final_error_mm"] - SEED_FINAL_MM[axis]) <= 0.15, v   # Figs 3-9..3-11, per axis (issue 8)
     assert v["tracking_max_mm"] <= 1.0, v                      # seed: transient inside 1 mm of nominal
     assert v["overshoot_after_entry_mm"] == 0.0, v
