@@ -12,6 +12,7 @@ COMMAND_MODULES = [
     "hil.cueing.commands",
     "hil.bench.commands",
     "hil.bench.realtime",
+    "hil.bench.safe_status",
     "hil.campaign.commands",
 ]
 

@@ -1,4 +1,8 @@
-"""What the as-built program did under each injected fault, read off the recording (report findings)."""
+"""What the program did under each injected fault, read off the recording (report findings).
+
+The sentences say what the as-built programs (no watchdog, no RESET) do; for a fail-safe program
+(``as_built=False``) they say only what was injected and what the axes raised, and
+hil.acceptance.safe_state says what the program did."""
 from __future__ import annotations
 
 import numpy as np
@@ -24,7 +28,7 @@ def _setpoints_after(run: BenchRun) -> str:
             "arriving (frozen platform, below)")
 
 
-def fault_findings(run: BenchRun, faults: RunFaults) -> list[str]:
+def fault_findings(run: BenchRun, faults: RunFaults, as_built: bool = True) -> list[str]:
     """One sentence per injected fault: what the PLC program and the axes did (from the recording)."""
     rec, c = run.recording, run.counts
     out: list[str] = []
@@ -55,27 +59,32 @@ def fault_findings(run: BenchRun, faults: RunFaults) -> list[str]:
         sel = _window(run, faults.stall_at_s + 0.02, faults.stall_ms / 1e3 - 0.02)
         words = rec["a1.setpoint_word"][sel]
         constant = bool(len(words)) and bool(np.all(words == words[0]))
-        out.append(f"sender stall {faults.stall_ms:g} ms at {faults.stall_at_s:g} s ({c['frames_stalled']} frames "
-                   f"not sent): the as-built program has no watchdog, so it "
-                   f"{'held the last setpoint' if constant else 'did not hold a constant setpoint'} "
-                   f"({int(words[0]) / 100 if len(words) else float('nan'):.2f} mm) for the whole stall; "
-                   "the axes stay where they were.")
+        if not as_built:
+            out.append(f"sender stall {faults.stall_ms:g} ms at {faults.stall_at_s:g} s ({c['frames_stalled']} "
+                       "frames not sent).")
+        else:
+            out.append(f"sender stall {faults.stall_ms:g} ms at {faults.stall_at_s:g} s ({c['frames_stalled']} "
+                       f"frames not sent): the as-built program has no watchdog, so it "
+                       f"{'held the last setpoint' if constant else 'did not hold a constant setpoint'} "
+                       f"({int(words[0]) / 100 if len(words) else float('nan'):.2f} mm) for the whole stall; "
+                       "the axes stay where they were.")
     if faults.supply_drop_at_s is not None:
         after = run.recording.t - run.lap_start_s >= faults.supply_drop_at_s
         faulted = [k for k in axes if np.any(bit(rec[f"a{k}.scon"][after], S_FAULT))]
         left_s = float(run.recording.t[-1] - run.lap_start_s - faults.supply_drop_at_s)
         raised = (f"FAULT raised on axes {', '.join(map(str, faulted))}" if faulted else
                   f"no axis raised FAULT in the {left_s:.1f} s the run went on after the drop")
+        program = (f" The program does not watch FAULT after start-up and never sends RESET; {_setpoints_after(run)}."
+                   if as_built else ".")
         out.append(f"supply drop to {faults.supply_bar:g} bar at {faults.supply_drop_at_s:g} s: below the "
-                   f"CMAX's 3.0 bar minimum (PNU 1141); {raised}. The program "
-                   f"does not watch FAULT after start-up and never sends RESET; {_setpoints_after(run)}.")
+                   f"CMAX's 3.0 bar minimum (PNU 1141); {raised}{program}")
     if faults.encoder_fault_at_s is not None:
         k = faults.encoder_axis
         after = run.recording.t - run.lap_start_s >= faults.encoder_fault_at_s
         f = bool(np.any(bit(rec[f"a{k}.scon"][after], S_FAULT)))
+        program = f"; the program does not react to it (no RESET); {_setpoints_after(run)}" if as_built else ""
         out.append(f"encoder fault on axis {k} at {faults.encoder_fault_at_s:g} s: the CMAX "
-                   f"{'raised' if f else 'did not raise'} FAULT; the program does not react to it (no RESET); "
-                   f"{_setpoints_after(run)}.")
+                   f"{'raised' if f else 'did not raise'} FAULT{program}.")
     if out:
         inside = all(rec[f"a{k}.actual_mm"].min() >= 10.0 - 1e-9 and rec[f"a{k}.actual_mm"].max() <= 130.0 + 1e-9
                      for k in axes)

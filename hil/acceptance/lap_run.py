@@ -21,6 +21,7 @@ from hil.rig.virtual_rig import VirtualRig
 from hil.acceptance.faults import fault_findings
 from hil.acceptance.lagged_tracking import lagged_tracking
 from hil.acceptance.lap import CMD_MAX_LAG_S, lap_measurements
+from hil.acceptance.safe_state import reports_safe_state, safe_state_measurements
 
 PROGRAMS = {"2dof": hil_fixtures.APPENDIX_C, "3dof": hil_fixtures.THREE_AXIS}
 DEFAULT_CUEING = {"2dof": "2dof", "3dof": "appendix-d"}
@@ -63,7 +64,11 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
                         load_case=rig.load.name, telemetry_counts=dict(stream.counts), control=rig.control)
     if rig.design is not None:
         run.metadata["control_design"] = rig.design.summary()
-    result = lap_measurements(run, f"live lap {what}, control {rig.control}", fault_findings(run, faults))
+    failsafe = reports_safe_state(program or PROGRAMS[platform])
+    result = lap_measurements(run, f"live lap {what}, control {rig.control}",
+                              fault_findings(run, faults, as_built=not failsafe))
+    if failsafe:
+        safe_state_measurements(result, run, faults)
     if platform == "3dof":
         roll_measurements(result, run, rig.platform.platform_joints_m)
     if platform == "3dof" and "rear.antiphase_unstable" in {m.name for m in result.measurements}:

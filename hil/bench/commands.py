@@ -49,6 +49,12 @@ def add_fault_options(p: argparse.ArgumentParser, wire: bool = True, sender: boo
     g.add_argument("--encoder-fault-at", type=float, default=None, metavar="S", help="encoder fails at S s")
     g.add_argument("--encoder-axis", type=int, default=None, choices=(1, 2, 3),
                    help="axis whose encoder fails (default 1)")
+    g.add_argument("--supply-restore-at", type=float, default=None, metavar="S",
+                   help="the supply comes back to the rig YAML's pressure at S s (after --supply-drop-at)")
+    if sender:
+        g.add_argument("--ack-at", type=float, action="append", default=None, metavar="S",
+                       help="operator acknowledgement at S s: FW201 := 1, as an EasyIP write would (the fail-safe "
+                       "program three_axis_failsafe.awl reads it; repeat the option for several)")
 
 
 def add_load_option(p: argparse.ArgumentParser, default: str) -> None:
@@ -74,7 +80,7 @@ def faults_from(args):
     stall_at, stall_ms = getattr(args, "stall_at", None), getattr(args, "stall_ms", None)
     # an option that only tunes a fault is refused without that fault: it would be ignored silently
     for tuning, fault in (("stall_ms", "stall_at"), ("supply_bar", "supply_drop_at"),
-                          ("encoder_axis", "encoder_fault_at")):
+                          ("encoder_axis", "encoder_fault_at"), ("supply_restore_at", "supply_drop_at")):
         if getattr(args, tuning, None) is not None and getattr(args, fault, None) is None:
             raise InputError(f"--{tuning.replace('_', '-')} needs --{fault.replace('_', '-')}: without it no "
                              "fault is injected")
@@ -83,12 +89,18 @@ def faults_from(args):
         raise InputError(f"--stall-ms {stall_ms:g} must be within 20..60000 ms (two frame periods or more)")
     if args.supply_bar is not None and not 0.0 <= args.supply_bar <= 10.0:
         raise InputError(f"--supply-bar {args.supply_bar} must be within 0..10 bar")
+    acks = tuple(getattr(args, "ack_at", None) or ())
+    restore = getattr(args, "supply_restore_at", None)
     for opt, at in (("--stall-at", stall_at), ("--supply-drop-at", args.supply_drop_at),
-                    ("--encoder-fault-at", args.encoder_fault_at)):
+                    ("--encoder-fault-at", args.encoder_fault_at), ("--supply-restore-at", restore),
+                    *(("--ack-at", t) for t in acks)):
         if at is not None and not (math.isfinite(at) and at >= 0):
             raise InputError(f"{opt} {at:g} must be a time >= 0 s")
+    if restore is not None and restore <= args.supply_drop_at:
+        raise InputError(f"--supply-restore-at {restore:g} must come after --supply-drop-at {args.supply_drop_at:g}")
     given = {k: v for k, v in (("supply_bar", args.supply_bar), ("encoder_axis", args.encoder_axis)) if v is not None}
-    return RunFaults(wire, stall_at, stall_ms, args.supply_drop_at, encoder_fault_at_s=args.encoder_fault_at, **given)
+    return RunFaults(wire, stall_at, stall_ms, args.supply_drop_at, encoder_fault_at_s=args.encoder_fault_at,
+                     supply_restore_at_s=restore, ack_at_s=acks, **given)
 
 
 def check_report_dir(path) -> None:

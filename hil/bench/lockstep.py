@@ -20,6 +20,7 @@ from hil.rig.platform_body import N_B
 from hil.axis.cmax import FAULTS
 from hil.cueing.frame import FrameLayout, load_layout
 from hil.bench.recorder import Recorder, bench_channels
+from hil.bench.safe_state import ACK_WORD, STATUS_WORD
 from hil.rig.virtual_rig import VirtualRig
 from hil.bench.wire import Wire, WireFaults
 from hil.frame_period import FRAME_PERIOD_S
@@ -42,10 +43,17 @@ class RunFaults:
     supply_bar: float = 2.0              # gauge, below the CMAX's 3.0 bar minimum (PNU 1141)
     encoder_fault_at_s: float | None = None
     encoder_axis: int = 1
+    supply_restore_at_s: float | None = None   # the supply comes back to the rig's nominal
+    #: operator acknowledgements: at each time FW201 (hil.bench.safe_state.ACK_WORD) is set to 1, as
+    #: an EasyIP write would; only a program that reads it (three_axis_failsafe.awl) reacts
+    ack_at_s: tuple[float, ...] = ()
 
     def rig_events(self) -> dict:
-        """The rig-side faults still to come, as {name: time_s}; consumed by :func:`apply_rig_faults`."""
-        return {"supply": self.supply_drop_at_s, "encoder": self.encoder_fault_at_s}
+        """The rig-side events still to come, as {name: time_s}; consumed by :func:`apply_rig_faults`."""
+        events = {"supply": self.supply_drop_at_s, "encoder": self.encoder_fault_at_s,
+                  "supply_restore": self.supply_restore_at_s}
+        events.update({f"ack{i}": t for i, t in enumerate(self.ack_at_s)})
+        return events
 
     def describe(self) -> dict:
         """The switched-on faults, for the report's metadata."""
@@ -60,13 +68,19 @@ class RunFaults:
             out["supply_drop"] = f"{self.supply_bar:g} bar at {self.supply_drop_at_s:g} s"
         if self.encoder_fault_at_s is not None:
             out["encoder_fault"] = f"axis {self.encoder_axis} at {self.encoder_fault_at_s:g} s"
+        if self.supply_restore_at_s is not None:
+            out["supply_restore"] = f"at {self.supply_restore_at_s:g} s"
+        if self.ack_at_s:
+            out["ack"] = ", ".join(f"{t:g} s" for t in self.ack_at_s)
         return out
 
     def check_fits(self, length_s: float, moving_axes: tuple[int, ...]) -> None:
         """ValueError naming the option when a fault would not happen in a run of ``length_s`` [s]
         (lap clock) or hits an axis the platform holds: such a fault would pass without testing."""
         for opt, at in (("--stall-at", self.stall_at_s), ("--supply-drop-at", self.supply_drop_at_s),
-                        ("--encoder-fault-at", self.encoder_fault_at_s)):
+                        ("--encoder-fault-at", self.encoder_fault_at_s),
+                        ("--supply-restore-at", self.supply_restore_at_s),
+                        *(("--ack-at", t) for t in self.ack_at_s)):
             if at is not None and not 0.0 <= at < length_s:
                 raise InputError(f"{opt} {at:g}: the run lasts {length_s:.1f} s, so the fault would not "
                                  f"happen; choose a time within 0..{length_s:.1f} s")
@@ -76,11 +90,15 @@ class RunFaults:
 
 
 def apply_rig_faults(rig: VirtualRig, faults: RunFaults, events: dict, t_s: float) -> None:
-    """Inject each rig fault of ``events`` whose time has come at ``t_s`` [s], once."""
+    """Inject each rig event of ``events`` whose time has come at ``t_s`` [s], once."""
     for name, at in events.items():
         if at is not None and t_s >= at:
             if name == "supply":
                 rig.set_supply_pressure(faults.supply_bar)
+            elif name == "supply_restore":   # the rig's own supply (rig.yaml), as built
+                rig.P[:, L.P_PS] = rig.P[:, L.P_PATM] + [a["supply_pressure"] for a in rig.cfg.axes]
+            elif name.startswith("ack"):
+                rig.station.memory.areas["F"][ACK_WORD] = 1
             else:
                 rig.inject_encoder_fault(faults.encoder_axis)
             events[name] = None
@@ -140,7 +158,7 @@ class _Tape:
         self._pick = None
 
     ROW_FIELDS = ("t", "r106", "r107", "r108", "sp1", "sp2", "sp3", "st1", "st2", "st3",
-                  "cmd1", "cmd2", "cmd3", "roll", "pitch", "heave", "received", "refused", "lap_idx")
+                  "cmd1", "cmd2", "cmd3", "roll", "pitch", "heave", "received", "refused", "lap_idx", "safe")
     #: CMAX fault code -> number in the a{k}.fault_code channels (0: no fault; then hil.axis.cmax.FAULTS order)
     FAULT_CODES = {None: 0, **{code: i + 1 for i, code in enumerate(FAULTS)}}
 
@@ -279,7 +297,7 @@ class _Lockstep:
         self.pose = (0.0, 0.0, 0.0)     # roll, pitch, heave of the last frame sent
         self.field_names = [f"stroke{k}_mm" for k in (1, 2, 3)]
         mem = rig.station.memory
-        self.R, self.O = mem.areas["R"], mem.areas["O"]
+        self.R, self.O, self.F = mem.areas["R"], mem.areas["O"], mem.areas["F"]
         self.sp = [rig.station.slot_word(k) + 2 for k in (1, 2, 3)]   # the setpoint word of each slot
 
     @property
@@ -321,7 +339,7 @@ class _Lockstep:
         self.tape.add(rig.S, rig.C, rig.B, (rig.t_s, R[106], R[107], R[108], O[sp[0]], O[sp[1]], O[sp[2]],
                                             ax[0].status_word, ax[1].status_word, ax[2].status_word, *self.cmd,
                                             *self.pose, rig.station.receiver.stats.received, self.n_refused,
-                                            self.lap_idx), rig.station.cpu, ax)
+                                            self.lap_idx, self.F[STATUS_WORD]), rig.station.cpu, ax)
 
     def counts(self) -> dict:
         """The frame and datagram accounting of the run."""
@@ -345,7 +363,7 @@ def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
     extra = {f"a{k}.{name}": u for k in (1, 2, 3) for name, u in
              (("target_mm", "mm"), ("piston_mm", "mm"), ("mode", "1"), ("switches", "1"), ("spool", "1"),
               ("fault_code", "1"))}
-    extra.update({"body.heave_mm": "mm", "body.roll_rad": "rad", "body.pitch_rad": "rad"})
+    extra.update({"body.heave_mm": "mm", "body.roll_rad": "rad", "body.pitch_rad": "rad", "plc.safe_status": "1"})
     extra.update({f"plc.p{p}_step": "1" for p in tape.programs})
     extra.update({name: units for name, (units, _) in lap_signals.items()})
     meta = {"time_base": "PLC scan", "fault_codes": [None, *FAULTS], "programs": list(tape.programs)}
@@ -378,6 +396,7 @@ def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
     cols["body.heave_mm"], cols["body.roll_rad"], cols["body.pitch_rad"] = Bn[:, 0] * 1e3, Bn[:, 1], Bn[:, 2]
     cols["plc.frames_received"] = T["received"]
     cols["plc.frames_refused"] = T["refused"]
+    cols["plc.safe_status"] = T["safe"]   # FW200: the fail-safe program's status word (0 for the others)
     idx = T["lap_idx"].astype(np.int64)
     for name, (_, values) in lap_signals.items():
         v = np.asarray(values, float)

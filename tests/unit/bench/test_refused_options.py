@@ -14,6 +14,10 @@ from hil.cli import main
     (["--encoder-axis", "3"], "--encoder-axis needs --encoder-fault-at"),
     (["--encoder-fault-at", "2", "--encoder-axis", "2"], "--encoder-axis 2: this platform holds that axis"),
     (["--supply-drop-at", "nan"], "--supply-drop-at nan must be a time >= 0 s"),
+    (["--supply-restore-at", "3"], "--supply-restore-at needs --supply-drop-at"),
+    (["--supply-drop-at", "3", "--supply-restore-at", "2"], "--supply-restore-at 2 must come after"),
+    (["--ack-at", "-1"], "--ack-at -1 must be a time >= 0 s"),
+    (["--ack-at", "1", "--ack-at", "60"], "--ack-at 60: the run lasts"),
 ])
 def test_a_fault_that_cannot_happen_is_refused(opts, expect, capsys, tmp_path):
     assert main(["lap", "synthetic", "--duration", "5", "--report", str(tmp_path), *opts]) == 2

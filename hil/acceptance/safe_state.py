@@ -1,0 +1,110 @@
+"""What a fail-safe program did in a run, read off the recording: the measurements and findings of
+fixtures/plc/three_axis_failsafe.awl's contract (hil.bench.safe_state).
+
+Judged, for a program that reports in FW200 (one that sets a bit of it):
+- each injected fault (sender stall, supply drop, encoder fault) ends in the safe state (FW200.9,
+  "reached") within ``REACH_LIMIT_S`` of the fault;
+- no axis outside the 10..130 mm window while the safe state is active;
+- from the trip until an acknowledgement is taken, every setpoint word holds the one level stroke
+  the program chose at the trip (the platform does not resume on its own).
+INFO: trips, refused acknowledgements, and how long a taken acknowledgement took to give the axes
+setpoints from frames again.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from hil.bench.lockstep import BenchRun, RunFaults
+from hil.bench import safe_state as S
+from hil.acceptance.measurement import SEED_LIMITS, Measurement, TestResult
+
+#: the stated time: fault -> safe state reached [s]. The frame watchdog needs 0.3 s, the longest
+#: move inside the window (120 mm, 10 -> 130) 2.0 s at 30 % of 0.2 m/s; 3 s leaves room for the ramps
+REACH_LIMIT_S = 3.0
+SRC_REACH = "README 'A three-axis program that fails safe': safe state within 3 s of the fault"
+SRC_WINDOW = "issue 9: no axis outside 10..130 mm on the way to and in the safe state"
+SRC_HOLD = "README 'A three-axis program that fails safe': resumes only after the acknowledgement"
+_WRITES_STATUS = re.compile(rf"^[^\"]*\bSET\s+F{S.STATUS_WORD}\.\d+", re.IGNORECASE | re.MULTILINE)
+
+
+def reports_safe_state(program: str | Path) -> bool:
+    """True when the program sets a bit of the status word FW200 (outside a comment)."""
+    try:
+        return bool(_WRITES_STATUS.search(Path(program).read_text(errors="replace")))
+    except OSError:
+        return False
+
+
+def _rises(word: np.ndarray, n: int) -> np.ndarray:
+    b = (word.astype(np.int64) >> n & 1).astype(bool)
+    return np.flatnonzero(b[1:] & ~b[:-1]) + 1
+
+
+def _cleared(word: np.ndarray) -> np.ndarray:
+    """Samples where the status word goes back to 0: an acknowledgement taken and the faults gone."""
+    return np.flatnonzero((word[1:] == 0) & (word[:-1] != 0)) + 1
+
+
+def safe_state_measurements(res: TestResult, run: BenchRun, faults: RunFaults) -> None:
+    """Add the fail-safe measurements and findings of one run to ``res``."""
+    rec, lap0 = run.recording, run.lap_start_s
+    t, word = rec.t, rec["plc.safe_status"]
+    lap_t = t - lap0
+    trips, reached, refused = (_rises(word, n) for n in (S.ACTIVE, S.REACHED, S.REFUSED))
+    resumed = _cleared(word)
+    findings = res.metadata.setdefault("findings", [])
+    res.add(Measurement("safe.trips", float(len(trips)), "1", source=SRC_REACH, informational=True))
+    res.add(Measurement("safe.acks_refused", float(len(refused)), "1", source=SRC_HOLD, informational=True))
+    injected = [at for at in (faults.stall_at_s, faults.supply_drop_at_s, faults.encoder_fault_at_s) if at is not None]
+    took = []                   # fault -> the first "reached" after it; never reached: NaN, a FAIL
+    for at in injected:
+        after = reached[lap_t[reached] >= at]
+        took.append(float(lap_t[after[0]] - at) if len(after) else float("nan"))
+    if injected:
+        worst = float(np.max(took))          # NaN if any was never reached
+        res.add(Measurement("safe.reached_after_fault_s", worst, "s", None, REACH_LIMIT_S, SRC_REACH))
+    axes = run.driven_axes
+    active = (word.astype(np.int64) >> S.ACTIVE & 1).astype(bool)
+    if active.any():
+        lo = min(float(rec[f"a{k}.actual_mm"][active].min()) for k in axes)
+        hi = max(float(rec[f"a{k}.actual_mm"][active].max()) for k in axes)
+        window = SEED_LIMITS["stroke_mm"]
+        res.add(Measurement("safe.actual_min_mm", lo, "mm", window.low, None, SRC_WINDOW))
+        res.add(Measurement("safe.actual_max_mm", hi, "mm", None, window.high, SRC_WINDOW))
+    # from the scan after each trip (P6 STEP 1 writes the level stroke) until the acknowledgement is
+    # taken, every driven axis's setpoint word must hold that one stroke
+    moved = np.zeros(len(t), bool)
+    for i in trips:
+        ends = resumed[resumed > i]
+        span = slice(i + 1, ends[0] if len(ends) else len(t))
+        level = rec["a1.setpoint_word"][min(i + 1, len(t) - 1)]
+        for k in run.driven_axes:
+            moved[span] |= rec[f"a{k}.setpoint_word"][span] != level
+    res.add(Measurement("safe.setpoints_before_ack", float(np.count_nonzero(moved)), "scans", None, 0.0, SRC_HOLD))
+    last_frame = run.lap_end_s - lap0
+    for i in trips:
+        findings.append(_trip_sentence(rec, run, i, word, reached, resumed, refused, lap_t, last_frame))
+
+
+def _trip_sentence(rec, run: BenchRun, i: int, word, reached, resumed, refused, lap_t, last_frame) -> str:
+    """One finding for the trip at sample i: cause, safe state, what each axis did, the acknowledgement."""
+    end = resumed[resumed > i]
+    stop = end[0] if len(end) else len(word) - 1
+    causes = S.causes(int(word[max(stop - 1, i)]))
+    got = reached[(reached > i) & (reached <= stop)]
+    where = ", ".join(f"a{k} {rec[f'a{k}.actual_mm'][got[0] if len(got) else stop]:.2f} mm" for k in run.driven_axes)
+    cause = ", ".join(causes) or "no latched cause"
+    if lap_t[i] > last_frame:
+        cause += f" (the run's frames ended at {last_frame:.2f} s)"
+    out = f"fail-safe program: tripped at {lap_t[i]:.2f} s (lap time) on {cause}; "
+    out += (f"safe state reached at {lap_t[got[0]]:.2f} s ({where})" if len(got)
+            else f"safe state NOT reached by the end ({where})")
+    n_ref = int(np.count_nonzero((refused > i) & (refused <= stop)))
+    if n_ref:
+        out += f"; {n_ref} acknowledgement(s) refused while a fault persisted"
+    out += (f"; acknowledgement taken at {lap_t[end[0]]:.2f} s with no fault left: START again, setpoints "
+            "from frames again" if len(end) else "; held there to the end (no acknowledgement taken)")
+    return out + "."

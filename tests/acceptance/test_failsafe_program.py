@@ -1,0 +1,178 @@
+"""Issue 9 item 4: fixtures/plc/three_axis_failsafe.awl through the whole loop (sender, wire, the
+program, the platform controller, physics with the platform body), with the bench's fault
+injections: sender stall, supply drop, encoder fault. Each trip must end in the documented safe
+state within the stated time, inside 10..130 mm, and the platform must resume only after an
+acknowledgement, and only when no fault is left.
+
+The synthetic 3-DOF lap runs in CI; the DR2 lap runs where the shared telemetry is.
+Every figure is read off the recording (setpoint words, actual strokes, FW200 as recorded).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hil_fixtures
+from hil.acceptance.lap_run import run_lap
+from hil.acceptance.measurement import TestResult
+from hil.acceptance.safe_state import REACH_LIMIT_S, reports_safe_state, safe_state_measurements
+from hil.bench import safe_state as S
+from hil.bench.lockstep import RunFaults
+from hil.report.writer import write_report
+from hil.rig.virtual_rig import DEFAULT_RIG
+
+pytestmark = pytest.mark.hil
+
+FAILSAFE = hil_fixtures.THREE_AXIS_FAILSAFE
+LEVEL_TOL_MM = 1.0          # "at the level stroke": inside the CMAX's 1 mm MC band
+LATENCY_SCANS = 10          # 20 ms of 2 ms scans
+
+
+def _lap(faults, lap="synthetic", duration=20.0, program=FAILSAFE):
+    return run_lap(lap, "3dof", "3dof", DEFAULT_RIG, program=program, faults=faults, load="driver",
+                   duration_s=duration, progress=False, control="platform")
+
+
+def _m(result, name):
+    return next(m for m in result.measurements if m.name == name)
+
+
+def _lap_t(run):
+    return run.recording.t - run.lap_start_s
+
+
+def _word(run):
+    return run.recording["plc.safe_status"].astype(np.int64)
+
+
+def _first(mask):
+    idx = np.flatnonzero(mask)
+    return int(idx[0]) if len(idx) else None
+
+
+def _following(run, k, t0, t1):
+    """Fraction of samples in [t0, t1) lap time whose frame byte x 100 is axis k's setpoint word within
+    the next ``LATENCY_SCANS`` scans (the program passes a frame on in up to 10 ms: P0 restarts P3
+    and P4 every third scan, P3 takes two)."""
+    rec, lt = run.recording, _lap_t(run)
+    idx = np.flatnonzero((lt >= t0) & (lt < t1))
+    word = np.append(rec[f"a{k}.setpoint_word"], np.full(LATENCY_SCANS, np.nan))
+    ahead = np.lib.stride_tricks.sliding_window_view(word, LATENCY_SCANS)[idx]
+    return float(np.mean(np.any(ahead == 100 * rec[f"a{k}.frame_byte"][idx, None], axis=1)))
+
+
+def _check_safe_state_measurements(result):
+    assert _m(result, "safe.reached_after_fault_s").value <= REACH_LIMIT_S
+    assert _m(result, "safe.actual_min_mm").outcome == "PASS"
+    assert _m(result, "safe.actual_max_mm").outcome == "PASS"
+    assert _m(result, "safe.setpoints_before_ack").value == 0
+
+
+def test_stall_goes_level_to_the_zero_point_and_waits_for_the_acknowledgement(report_dir):
+    # frames stop 5..6 s and come back; the program must not resume by itself when they do
+    run, result = _lap(RunFaults(stall_at_s=5.0, stall_ms=1000.0))
+    write_report(result, run.recording, report_dir("failsafe-stall-no-ack", expect="FAIL"), kind="lap")
+    rec, lt, word = run.recording, _lap_t(run), _word(run)
+    _check_safe_state_measurements(result)
+    trip = _first(word >> S.ACTIVE & 1)
+    assert trip is not None and 5.25 <= lt[trip] <= 5.4           # the 0.3 s watchdog
+    assert word[trip] & 0xF == 1 << 3                              # the cause: frame stall only
+    reached = _first(word >> S.REACHED & 1)
+    assert reached is not None and lt[reached] - 5.0 <= REACH_LIMIT_S
+    for k in (1, 2, 3):
+        assert abs(rec[f"a{k}.actual_mm"][reached] - S.SAFE_STROKE_MM) <= LEVEL_TOL_MM
+        # frames are back from 6 s, but no setpoint from them reaches an axis: held to the end
+        held = rec[f"a{k}.setpoint_word"][trip + 1:]
+        assert np.all(held == 100 * S.SAFE_STROKE_MM), k
+    assert _following(run, 1, 7.0, 20.0) < 0.2
+    assert S.bit(word[-1], S.ACTIVE)
+
+
+def test_stall_resumes_after_the_acknowledgement_only(report_dir):
+    run, result = _lap(RunFaults(stall_at_s=5.0, stall_ms=1000.0, ack_at_s=(9.0,)))
+    write_report(result, run.recording, report_dir("failsafe-stall-ack", expect="FAIL"), kind="lap")
+    lt, word = _lap_t(run), _word(run)
+    _check_safe_state_measurements(result)
+    cleared = _first((lt >= 9.0) & (word == 0))
+    assert cleared is not None and lt[cleared] - 9.0 < 0.2           # the 50 ms RESET pulse, then START
+    assert np.all(word[(lt > 5.4) & (lt < 9.0)] != 0)                 # not before the acknowledgement
+    for k in (1, 2, 3):
+        assert _following(run, k, 6.5, 9.0) < 0.2, k                  # frames back, setpoints not
+        assert _following(run, k, 9.5, 20.0) > 0.95, k                # after it: from the frames again
+
+
+def test_encoder_fault_holds_the_platform_level_on_the_stuck_leg_and_refuses_the_ack(report_dir):
+    # a rear leg loses its encoder: the other two come level with it; the fault persists, so an
+    # acknowledgement is refused and the platform stays in the safe state
+    run, result = _lap(RunFaults(encoder_fault_at_s=5.0, encoder_axis=2, ack_at_s=(9.0,)))
+    write_report(result, run.recording, report_dir("failsafe-encoder", expect="FAIL"), kind="lap")
+    rec, lt, word = run.recording, _lap_t(run), _word(run)
+    _check_safe_state_measurements(result)
+    trip = _first(word >> S.ACTIVE & 1)
+    assert lt[trip] - 5.0 < 0.05 and word[trip] & 0xF == 1 << 1       # axis 2, at once
+    reached = _first(word >> S.REACHED & 1)
+    stuck = rec["a2.actual_mm"][trip]
+    for k in (1, 3):
+        assert abs(rec[f"a{k}.actual_mm"][reached] - stuck) <= LEVEL_TOL_MM, k
+    assert abs(rec["body.roll_rad"][reached]) < 0.01                   # level: no leg pulled away
+    assert S.bit(word[-1], S.REFUSED) and S.bit(word[-1], S.ACTIVE)
+    assert _m(result, "safe.acks_refused").value == 1
+    assert _following(run, 1, 9.5, 20.0) < 0.2
+
+
+def test_supply_drop_refuses_the_ack_until_the_supply_is_back(report_dir):
+    run, result = _lap(RunFaults(supply_drop_at_s=5.0, supply_restore_at_s=9.0, ack_at_s=(8.0, 10.0)))
+    write_report(result, run.recording, report_dir("failsafe-supply", expect="FAIL"), kind="lap")
+    lt, word = _lap_t(run), _word(run)
+    _check_safe_state_measurements(result)
+    trip = _first(word >> S.ACTIVE & 1)
+    assert word[trip] & 0x7 == 0x7                                     # every axis faulted
+    assert S.bit(word[_first(lt >= 8.5)], S.REFUSED)                   # the first ack: refused
+    cleared = _first((lt >= 10.0) & (word == 0))
+    assert cleared is not None and lt[cleared] - 10.0 < 0.2            # the second: taken
+    for k in (1, 2, 3):
+        assert _following(run, k, 10.5, 20.0) > 0.95, k
+
+
+def test_the_as_built_program_freezes_where_the_failsafe_one_goes_level(report_dir):
+    # the contrast the issue starts from: three_axis.awl leaves the healthy legs wherever they were
+    faults = RunFaults(encoder_fault_at_s=5.0, encoder_axis=2)
+    run, result = _lap(faults, program=hil_fixtures.THREE_AXIS)
+    assert "safe.trips" not in {m.name for m in result.measurements}
+    assert not run.recording["plc.safe_status"].any()
+    judged = TestResult("as-built judged as fail-safe")      # the measurements can fail: on this run they do
+    safe_state_measurements(judged, run, faults)
+    assert judged["safe.reached_after_fault_s"].outcome == "FAIL"
+    assert result["frozen_s"].value > 5.0
+    rec, lt = run.recording, _lap_t(run)
+    end = lt >= 15.0
+    spread = np.ptp([rec[f"a{k}.actual_mm"][end].mean() for k in (1, 2, 3)])
+    run_fs, _ = _lap(faults)
+    rec_fs = run_fs.recording
+    end_fs = _lap_t(run_fs) >= 15.0
+    spread_fs = np.ptp([rec_fs[f"a{k}.actual_mm"][end_fs].mean() for k in (1, 2, 3)])
+    assert spread_fs < LEVEL_TOL_MM < spread
+
+
+@pytest.mark.parametrize("faults", [
+    RunFaults(stall_at_s=30.0, stall_ms=2000.0, ack_at_s=(36.0,)),
+    RunFaults(encoder_fault_at_s=30.0, encoder_axis=3, ack_at_s=(36.0,)),
+    RunFaults(supply_drop_at_s=30.0, supply_restore_at_s=34.0, ack_at_s=(36.0,)),
+], ids=["stall", "encoder", "supply"])
+def test_dr2_lap_each_fault_ends_in_the_safe_state(faults, dr2_npz, report_dir):
+    run, result = _lap(faults, lap=str(dr2_npz), duration=60.0)
+    name = "-".join(faults.describe())
+    write_report(result, run.recording, report_dir(f"failsafe-dr2-{name}", expect="FAIL"), kind="lap")
+    _check_safe_state_measurements(result)
+    word = _word(run)
+    lt = _lap_t(run)
+    if faults.encoder_fault_at_s is None:          # the cause is gone: resumed after the ack
+        assert word[_first(lt >= 36.5)] == 0
+        assert all(_following(run, k, 37.0, 60.0) > 0.95 for k in (1, 2, 3))
+    else:                                          # the encoder stays lost: refused, still safe
+        assert S.bit(word[-1], S.ACTIVE) and S.bit(word[-1], S.REFUSED)
+
+
+def test_only_the_failsafe_program_is_judged_as_one():
+    assert reports_safe_state(FAILSAFE)
+    assert not reports_safe_state(hil_fixtures.THREE_AXIS) and not reports_safe_state(hil_fixtures.APPENDIX_C)

@@ -1,0 +1,26 @@
+"""The fail-safe program's status word as the bench reads it (hil.bench.safe_state)."""
+from __future__ import annotations
+
+from plc_emulator.stl import parse_file
+
+import hil_fixtures
+from hil.bench import safe_state as S
+
+
+def test_describe_names_the_state_and_each_latched_cause():
+    assert S.describe(0) == "normal operation (FW200 = 0)"
+    word = 1 << S.ACTIVE | 1 << S.REACHED | 1 << 1 | 1 << 3
+    line = S.describe(word)
+    assert "safe state active" in line and "safe state reached" in line
+    assert S.causes(word) == ["axis 2 fault", "frame stall"]
+    assert "refused" in S.describe(1 << S.ACTIVE | 1 << S.REFUSED)
+
+
+def test_the_program_uses_the_words_and_bits_the_bench_names():
+    # the contract is written twice, in the program and here: this test keeps the two the same
+    text = hil_fixtures.THREE_AXIS_FAILSAFE.read_text()
+    parse_file(hil_fixtures.THREE_AXIS_FAILSAFE)           # it loads
+    assert f"FW{S.ACK_WORD}" in text
+    for n in (*S.FAULT_BITS, *S.STATE_BITS):
+        assert f"F{S.STATUS_WORD}.{n}" in text, n
+    assert f"V{int(S.SAFE_STROKE_MM * 100)}" in text
