@@ -265,9 +265,9 @@ def receive_udp(duration_s: float, port: int = DEFAULT_PORT, bind: str = "127.0.
     import time
     clock = clock or time.monotonic
     own = sock is None
-    if own:
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        sock.bind((bind, port))
+    if own:   # a busy or privileged port is a one-line BindError naming the address and the way out
+        from plc_emulator.net.udp import bound_udp_socket
+        sock = bound_udp_socket(bind, port, "the Codemasters telemetry receiver", "udp:PORT (as the lap)")
     sock.settimeout(0.1)
     rows, end = [], clock() + duration_s
     try:

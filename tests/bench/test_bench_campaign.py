@@ -39,7 +39,8 @@ def test_bench_campaign_throughput_1_vs_2_workers(tmp_path):
         print(f"\ncampaign of {res.recorded} lap cells on {workers} worker(s): {res.wall_s:.1f} s wall, "
               f"{rate:.1f} runs/min; runs {res.run_wall_s:.1f} s summed (median {statistics.median(walls):.2f} s, "
               f"first-in-worker max {max(walls):.2f} s); overhead: wall - summed/workers = {overhead:.1f} s "
-              f"({100 * overhead / res.wall_s:.0f}% of the wall time), of which cluster start "
+              f"({100 * overhead / res.run_wall_s:.1f}% of the summed run time, the issue's measure; "
+              f"{100 * overhead / res.wall_s:.0f}% of the wall time), of which cluster start "
               f"{res.cluster_start_s:.1f} s and stop {res.cluster_stop_s:.1f} s")
     (r1, _), (r2, _) = figures[1], figures[2]
     print(f"throughput 2 workers / 1 worker: {r1.wall_s / r2.wall_s:.2f}x (2 cores shared with other work; "

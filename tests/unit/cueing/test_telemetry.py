@@ -197,3 +197,16 @@ def test_game_clock_reset_counted():
     s = codemasters.derive(pk)
     assert s.counts["resets"] == 1
     assert np.allclose(np.diff(s.t_s), 0.01)
+
+
+def test_a_busy_live_telemetry_port_is_one_line_naming_the_address(tmp_path, capsys):
+    import socket
+
+    from hil.cli import main
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
+        busy.bind(("127.0.0.1", 0))
+        port = busy.getsockname()[1]
+        assert main(["lap", f"udp:{port}:1", "--report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert f"cannot bind the Codemasters telemetry receiver to 127.0.0.1:{port}" in err, err
+    assert "another port" in err and err.count("\n") == 1, err
