@@ -14,6 +14,7 @@ import json
 import os
 import shlex
 import shutil
+import threading
 import socket
 import time
 import traceback
@@ -24,6 +25,12 @@ from pathlib import Path
 RUNS_DIR = "runs"
 #: written at the start of a run in its report directory: which worker process runs it
 WORKER_FILE = "worker.json"
+
+
+#: the command's stdout and stderr are captured process-wide (sys.stdout), so in a worker with several
+#: threads two cells would write into each other's capture: a process runs its cells one at a time
+#: (the lock-step loop holds the GIL anyway; cells run in parallel in separate worker processes)
+_ONE_AT_A_TIME = threading.Lock()
 
 
 def report_dir(out_dir: str | Path, cell_id: str) -> Path:
@@ -87,7 +94,7 @@ def run_cell(task: dict, out_dir: str) -> dict:
                                                     "host": summary["host"], "started_at": summary["started_at"],
                                                     "command": summary["command"]}) + "\n")
         argv = [*task["argv"], "--report", str(rdir)]
-        with redirect_stdout(out), redirect_stderr(err):
+        with _ONE_AT_A_TIME, redirect_stdout(out), redirect_stderr(err):
             try:
                 code = main(argv)
             except SystemExit as exc:          # argparse refused the command line

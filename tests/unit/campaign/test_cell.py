@@ -42,3 +42,15 @@ def test_a_bug_is_an_error_with_its_traceback(task, tmp_path, monkeypatch):
 def test_a_command_line_argparse_refuses_is_an_error(task, tmp_path):
     s = run_cell({**task, "argv": ["lap", "synthetic", "--platform", "9dof"]}, str(tmp_path))
     assert s["outcome"] == "ERROR" and s["exit_code"] == 2 and "invalid choice: '9dof'" in s["error"]
+
+
+def test_cells_in_threads_of_one_worker_keep_their_own_output(task, tmp_path):
+    # an external worker may run several threads; each cell's one-line error must be its own
+    from concurrent.futures import ThreadPoolExecutor
+    tasks = [{**task, "id": f"c{i}", "argv": ["lap", "synthetic", "--duration", "2", "--stall-at", str(50 + i),
+                                              "--stall-ms", "100"]} for i in range(6)]
+    with ThreadPoolExecutor(3) as pool:
+        summaries = list(pool.map(lambda t: run_cell(t, str(tmp_path)), tasks))
+    for i, s in enumerate(summaries):
+        assert s["exit_code"] == 2, s
+        assert s["error"].startswith(f"hil: error: --stall-at {50 + i}: the run lasts"), (i, s["error"])
