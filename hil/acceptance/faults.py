@@ -11,6 +11,7 @@ from hil.axis.fhpp import S_FAULT
 from hil.bench.lockstep import BenchRun, RunFaults
 from hil.acceptance.freeze import frozen_in_run
 from hil.acceptance.signals import bit
+from hil.stroke_window import STROKE_WINDOW_MM
 
 
 def _window(run: BenchRun, start_s: float, length_s: float) -> np.ndarray:
@@ -86,7 +87,8 @@ def fault_findings(run: BenchRun, faults: RunFaults, as_built: bool = True) -> l
         out.append(f"encoder fault on axis {k} at {faults.encoder_fault_at_s:g} s: the CMAX "
                    f"{'raised' if f else 'did not raise'} FAULT{program}.")
     if out:
-        inside = all(rec[f"a{k}.actual_mm"].min() >= 10.0 - 1e-9 and rec[f"a{k}.actual_mm"].max() <= 130.0 + 1e-9
+        lo, hi = STROKE_WINDOW_MM
+        inside = all(rec[f"a{k}.actual_mm"].min() >= lo - 1e-9 and rec[f"a{k}.actual_mm"].max() <= hi + 1e-9
                      for k in axes)
         out.append("the platform stayed inside the software end positions 10..130 mm throughout" if inside
                    else "the platform LEFT the software end positions 10..130 mm")

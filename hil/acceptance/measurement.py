@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from hil import table_5_1 as T51
+from hil.stroke_window import STROKE_WINDOW_MM
 
 #: schema tag written into report.json
 SCHEMA = "hil-report/1"
@@ -237,7 +238,8 @@ SEED_LIMITS: dict[str, Limit] = {
     "acceleration_peak_m_s2": Limit(None, T51.ACCELERATION_M_S2, "m/s^2",
                                     f"{T51.SOURCE}: actuator acceleration +-{T51.ACCELERATION_M_S2:g} m/s^2"),
     "step_response_s": Limit(None, 1.4, "s", "seed 3.2, Fig 3-9..3-11: step 10->70 mm response 1.4 s"),
-    "stroke_mm": Limit(10.0, 130.0, "mm", "seed 6.2, Fig 6-14: software end positions 10..130 mm"),
+    "stroke_mm": Limit(float(STROKE_WINDOW_MM[0]), float(STROKE_WINDOW_MM[1]), "mm",
+                       "seed 6.2, Fig 6-14: software end positions 10..130 mm"),
 }
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 from plc_emulator.config_errors import duration_arg
 from plc_emulator.input_error import InputError
 from hil.cueing.laps import LAP_HELP
+from hil.stroke_window import STROKE_WINDOW_MM
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -148,9 +149,9 @@ def _print_result(result, files) -> int:
 
 
 # --- hil step-test ---------------------------------------------------------------------------
-#: strokes a step may use: the PLC program's window (seed 6.2, Fig 6-14); outside it the program
+#: strokes a step may use: the PLC program's window (hil.stroke_window); outside it the program
 #: refuses the setpoint, so a "step from 200" would really start wherever the axis was
-STEP_WINDOW_MM = (10, 130)
+STEP_WINDOW_MM = STROKE_WINDOW_MM
 
 
 def cmd_step_test(args) -> int:

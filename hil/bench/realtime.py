@@ -21,6 +21,7 @@ from plc_emulator.config_errors import duration_arg, port_arg
 from hil.bench.commands import EXIT_FAIL, LAP_HELP, _fail, _print_result, _startup_failed, add_control_option, \
     add_fault_options, add_load_option, check_report_dir, startup_failure, faults_from, input_errors
 from hil.bench.plc_watch import SILENT_AFTER_S, PlcWatch
+from hil.stroke_window import STROKE_WINDOW_MM
 from hil.cueing.source import ZERO_POINT_MM
 
 PARK_BAND_MM = 1.0 + 0.8
@@ -249,10 +250,11 @@ def _actual_strokes(host: str, port: int) -> tuple[int, int, int]:
     finally:
         client.close()
     base = slot_words()[0]
+    lo, hi = STROKE_WINDOW_MM
     out = []
     for w in slot_words():
         mm = int32_mm(words[w - base + 2], words[w - base + 3])
-        out.append(int(round(min(130.0, max(10.0, mm)))))
+        out.append(int(round(min(hi, max(lo, mm)))))
     return tuple(out)
 
 

@@ -405,8 +405,8 @@ def _lap_matrix(r: _Reader, doc: dict):
 
 
 def _step_matrix(r: _Reader, doc: dict):
-    from hil.bench.commands import STEP_WINDOW_MM
-    lo, hi = STEP_WINDOW_MM
+    from hil.stroke_window import STROKE_WINDOW_MM
+    lo, hi = STROKE_WINDOW_MM
     steps = []
     for i, item in enumerate(r.items(doc, "steps", [{"axis": 1, "from": 10, "to": 70}])):
         key = f"steps[{i}]"

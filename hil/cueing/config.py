@@ -8,6 +8,7 @@ import hil_fixtures
 
 from hil.cueing.errors import ConfigError, ConfigFileError
 from hil.cueing.filters import TRANSLATIONAL_VARIANTS
+from hil.stroke_window import STROKE_WINDOW_MM
 from plc_emulator.yaml_file import integer_in, read_yaml, real, shown, shown_key, unknown_keys
 from hil.frame_period import FRAME_PERIOD_S
 
@@ -182,7 +183,7 @@ class MpcConfig:
     w_rate: float = 0.1
     w_accel: float = 1.0
     neutral_heave_m: float = 0.0
-    stroke_window_mm: tuple = (10.0, 130.0)
+    stroke_window_mm: tuple = tuple(map(float, STROKE_WINDOW_MM))
     stroke_limit_m: float = 0.1
     velocity_mps: float = 0.2
     acceleration_mps2: float = 2.0
@@ -288,7 +289,7 @@ def _load_mpc(path, doc: dict, note: str) -> MpcConfig:
                       for k, d in (("heave", 1.0), ("roll", 3.0), ("pitch", 3.0)))
     co = _section(path, doc, "constraints", {"stroke_window_mm", "stroke_limit_m", "velocity_mps",
                                             "acceleration_mps2", "tilt_rate_limit_degps", "margins"})
-    window = _triple(path, co, "constraints.stroke_window_mm", 0.0, 200.0, (10.0, 130.0), n=2)
+    window = _triple(path, co, "constraints.stroke_window_mm", 0.0, 200.0, tuple(map(float, STROKE_WINDOW_MM)), n=2)
     if window[0] >= window[1]:
         raise ConfigError(path, "constraints.stroke_window_mm", f"lower must be below upper, got {list(window)}")
     import math

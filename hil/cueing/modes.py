@@ -136,5 +136,7 @@ def motion_limits(result: CueResult, dt_s: float = DT_S) -> dict:
 
 def refusal_fraction(frame_strokes: np.ndarray, axes=(0,)) -> float:
     """Fraction of frames the as-built PLC window refuses: stroke byte (value AND 255) outside 10..130."""
+    from hil.stroke_window import STROKE_WINDOW_MM
+    lo, hi = STROKE_WINDOW_MM
     b = np.asarray(frame_strokes)[:, list(axes)] & 255
-    return float(np.mean(np.any((b < 10) | (b > 130), axis=1))) if len(b) else 0.0
+    return float(np.mean(np.any((b < lo) | (b > hi), axis=1))) if len(b) else 0.0

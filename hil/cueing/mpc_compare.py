@@ -32,6 +32,7 @@ from hil.cueing.stimulus import simulator_motion, vehicle_motion
 from hil.cueing.modes import CueingMode, CueResult, motion_limits
 from hil.cueing.telemetry import DT_S, Stream
 from hil.cueing.vestibular import CANAL_THRESHOLD_RADPS, OTO_THRESHOLD_MPS2, Vestibular
+from hil.stroke_window import STROKE_WINDOW_MM
 
 THRESHOLDS = dict(zip((c for c, _ in CHANNELS), (*OTO_THRESHOLD_MPS2, *CANAL_THRESHOLD_RADPS)))
 #: the channels each platform can move (no yaw; the partial 2-DOF has no roll)
@@ -39,7 +40,6 @@ METRIC_CHANNELS = {"3dof": ("fx", "fy", "fz", "wx", "wy"), "2dof": ("fx", "fz", 
 ALL_CHANNELS = tuple(c for c, _ in CHANNELS)
 #: the moving actuators (1-based) of each platform
 MOVING = {"3dof": (1, 2, 3), "2dof": (1,)}
-STROKE_WINDOW_MM = (10.0, 130.0)          # program window / software end positions (seed 6.2)
 TILT_RATE_RADPS = tuple(np.deg2rad((3.0, 3.6)))   # roll, pitch: canal thresholds (4.4.1)
 LAP_REF_MM = 70.0                         # the lap report's position reference (zero point)
 
