@@ -8,6 +8,7 @@ from pathlib import Path
 
 from plc_emulator.config_errors import duration_arg
 from plc_emulator.input_error import InputError
+import hil_fixtures
 from hil.cueing.laps import LAP_HELP
 from hil.stroke_window import STROKE_WINDOW_MM
 
@@ -230,8 +231,9 @@ def register(sub) -> None:
                    "appendix-d for 3dof)")
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"),
                    help="2dof: front actuator only, rear held (the as-built Appendix C); 3dof: all three")
-    p.add_argument("--program", default=None, help="PLC program (default: appendix_c.awl for 2dof, "
-                   "three_axis.awl for 3dof)")
+    p.add_argument("--program", default=None, type=hil_fixtures.program,
+                   help="PLC program: an .awl file or a shipped one (appendix_c, three_axis, three_axis_failsafe; "
+                   "default appendix_c for 2dof, three_axis for 3dof)")
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
     add_load_option(p, "driver")
     add_control_option(p)

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from plc_emulator.config_errors import duration_arg, port_arg
+import hil_fixtures
 
 from hil.bench.commands import EXIT_FAIL, LAP_HELP, _fail, _print_result, _startup_failed, add_control_option, \
     add_fault_options, add_load_option, check_report_dir, startup_failure, faults_from, input_errors
@@ -372,7 +373,9 @@ def register(sub) -> None:
                        description="Run the emulated CPX with the PLC program, three simulated CMAX axes and the "
                        "platform in real time. Any sender can drive it over UDP; any EasyIP client can read it. "
                        "Stop with Ctrl-C.")
-    p.add_argument("--program", default=None, help="PLC program (default: by --platform)")
+    p.add_argument("--program", default=None, type=hil_fixtures.program,
+                   help="PLC program: an .awl file or a shipped one (appendix_c, three_axis, three_axis_failsafe; "
+                   "default by --platform)")
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
     add_load_option(p, "driver")
