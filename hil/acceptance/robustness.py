@@ -68,7 +68,7 @@ def cells(capacity: bool = False) -> list[Cell]:
     out += [Cell(f"body mass x{f:g}", mass_factor=f) for f in (0.6, 1.1)]
     out += [Cell(f"friction x{f:g}", axis_factors={k: f for k in FRICTION_KEYS}) for f in (0.7, 1.3)]
     out += [Cell(f"dead volume x{f:g}", axis_factors={"dead_volume": f}) for f in (0.7, 1.3)]
-    out += [Cell(f"supply {b:g} bar", axis_values={"supply_pressure": b * 1e5}) for b in (3.25, 3.5)]
+    out += [Cell(f"supply {b:g} bar", axis_values={"supply_pressure": b * 1e5}) for b in (3.0, 3.25, 3.5)]
     out += [Cell("5 % frame loss, 3 ms jitter", wire=WireFaults(loss=0.05, jitter_s=0.003, seed=9))]
     if capacity:
         out.append(Cell("body mass x1.25", mass_factor=1.25))

@@ -25,7 +25,14 @@ coordinates (heave, roll, pitch) drives the three legs. Per cycle:
 5. a force loop per leg on the pressure-sensor force C_FMEAS: the valve opening that gives the
    force rate ``f_dot_ff + w_f (f_d - f) + K_v v`` through the controller's own ISO 6358 model of
    the VPWP and the chambers (the pneumatic stiffness K_v v compensated), through the inverse of
-   the valve overlap.
+   the valve overlap;
+6. a hold at standstill: once every driven leg has stood still after MC for the standstill delay
+   (the CMAX's criteria, and not a count of motion), the integral stops integrating and is
+   released to the model's holding force, the middle of the seals' static-friction band, unless
+   the leg slips a count (then it goes back to its value when the hold began: that middle is off
+   by more than the band, a load the model does not know). Otherwise a stuck leg's integral parks
+   its force at the breakaway edge: the leg creeps after MC and the next move gets that force on
+   top of the friction feedforward.
 
 The parameter vector CP (layout CP_* below) is built once by hil.axis.platform_design from the rig
 config and the chosen load case. The FHPP state machine (cmax.py) is untouched: it sets modes,
@@ -40,8 +47,8 @@ from numba import njit
 from hil.axis.control import judge_motion, observe, profile_step
 from hil.axis.layout import (
     C_AN, C_FMEAS, C_MODE, C_PACT, C_PALPHA, C_PFD, C_PSIG, C_RA, C_RJ, C_RV, C_RX,
-    C_TARGET, C_TE, C_TED, C_TSTILL, C_U, C_VH, C_VN, C_XM, C_XN, C_XP, MODE_HOLD,
-    MODE_POSITION, P_RES, S_CMD, S_P1, S_P2,
+    C_REACHED, C_TARGET, C_TE, C_TED, C_TSTILL, C_U, C_VH, C_VN, C_XM, C_XN, C_XP, C_Y1, C_Y2, MODE_HOLD,
+    MODE_POSITION, P_RES, P_VSTILL, P_WIN, S_CMD, S_P1, S_P2,
 )
 from hil.axis.valve import iso6358_flow
 
@@ -73,7 +80,8 @@ AX_PS, AX_PATM, AX_KIN, AX_KOUT, AX_NPOLY = 10, 11, 12, 13, 14
 AX_FC, AX_BV, AX_MPG, AX_X0 = 15, 16, 17, 18   # Coulomb ff [N], viscous [N s/m], leg weight [N], stroke offset [m]
 AX_LO, AX_HI = 19, 20           # the reference's range: the software end positions less the margin [m, axis coords]
 AX_FSX, AX_VS = 21, 22          # static friction above Coulomb (fed forward) [N], Stribeck velocity [m/s]
-N_AX = 23
+AX_TSTILL, AX_RES = 23, 24      # standstill delay before the hold [s] (rig.yaml standstill_delay), encoder count [m]
+N_AX = 25
 N_CP = CP_AXIS + 3 * N_AX
 #: a force rate per unit valve opening below this [N/s] counts as no authority (chamber at supply)
 G_MIN = 1.0
@@ -153,14 +161,37 @@ def reference_rest(c, x):
 
 @njit(cache=True, fastmath=True)
 def supervise(p, c, cp, i, dt):
-    """MC (C_REACHED) and the position-control timeout, as the CMAX judges them (control.control_cycle);
-    the reference settles on the target held inside the end positions."""
-    profile_done = c[C_XP] == c[C_TARGET] and abs(reference_range(cp, i, c[C_TARGET]) - c[C_XN]) < p[P_RES]
+    """MC (C_REACHED) and the position-control timeout, as the CMAX judges them (control.control_cycle),
+    once the reference has come to rest on the target held inside the end positions; then the hold
+    at standstill.
+
+    C_TSTILL [s] counts how long the axis has stood still after MC, by the CMAX's standstill
+    criteria (reference at rest on its target, actual inside the standstill window of it,
+    reference and observed velocity under the standstill velocity) and without a count of motion.
+    Once every driven leg has stood still that long, :func:`platform_law` holds them. C_Y1 (the
+    CMAX's setpoint-filter state, unused by this law) keeps the position [m] the leg stands at.
+    """
+    # the reference has come to rest on the target: within a count of it, counting the travel its
+    # velocity still carries it over the filter's delay (a1 / a0; the Bessel reference overshoots
+    # a profile's end by up to 0.05 mm, and MC on its first pass left the leg landing after MC);
+    # the filter's own state too, which a stop at an end position cuts off (reference_clamp)
+    u, delay = reference_range(cp, i, c[C_TARGET]), cp[CP_REF_A + 1] / cp[CP_REF_A]
+    rest = max(abs(u - c[C_XN]) + abs(c[C_VN]) * delay, abs(u - c[C_RX]) + abs(c[C_RV]) * delay)
+    profile_done = c[C_XP] == c[C_TARGET] and rest < p[P_RES]
     judge_motion(p, c, profile_done, dt)
-    # no standstill switch to holding force: the platform law holds position itself
-    c[C_TSTILL] = 0.0
+    vs = p[P_VSTILL]
+    quiet = (c[C_REACHED] == 1.0 and profile_done and abs(c[C_XM] - c[C_XN]) <= p[P_WIN]
+             and abs(c[C_VH]) < vs and abs(c[C_VN]) < vs)
+    # no switch to the CMAX's holding-force mode: the platform law holds position itself
     if c[C_MODE] == MODE_HOLD:
         c[C_MODE] = MODE_POSITION
+    moved = abs(c[C_XM] - c[C_Y1]) >= 0.5 * p[P_RES]
+    if not quiet or (moved and c[C_TSTILL] < cp[CP_AXIS + i * N_AX + AX_TSTILL]):
+        # not standing still, or still creeping: the standstill delay starts again from here
+        c[C_TSTILL] = 0.0
+        c[C_Y1] = c[C_XM]
+    else:
+        c[C_TSTILL] += dt
 
 
 @njit(cache=True, fastmath=True)
@@ -172,6 +203,8 @@ def position_cycle(p, s, c, cp, i, dt):
         reference_rest(c, c[C_XP])
         c[C_PSIG] = 0.0
         c[C_PACT] = 1.0
+        c[C_TSTILL] = 0.0
+        c[C_Y1] = c[C_XM]
     profile_step(c, dt)
     reference_step(c, cp, i, dt)
 
@@ -350,6 +383,10 @@ def platform_law(S, C, cp, mask, dt, w):
         elif base + dyn < lo and dyn < 0.0:
             alpha = min(alpha, max(base - lo, 0.0) / -dyn)
     wf = cp[CP_WF]
+    held = True
+    for i in range(3):
+        if (mask >> i) & 1 and C[i, C_TSTILL] < cp[CP_AXIS + i * N_AX + AX_TSTILL]:
+            held = False
     for i in range(3):
         if not (mask >> i) & 1:
             continue
@@ -357,8 +394,25 @@ def platform_law(S, C, cp, mask, dt, w):
         s = S[i]
         base = w[33 + i]
         fd = base + alpha * (fpff[i] - base + ffb[i])
-        if alpha >= 1.0:          # anti-windup: hold the integral while the demand is scaled
-            c[C_PSIG] += z[3 + i] * dt
+        a = CP_AXIS + i * N_AX
+        if held:
+            # the platform stands still (supervise): the seals hold the legs, and an integral
+            # pushing against them would park each leg's force at their breakaway edge, creep the
+            # leg after MC and add that force to the friction feedforward of the next move. It is
+            # released to the model's holding force, the middle of the static-friction band; if the
+            # leg slips a count, that middle is off (a load the model does not know): the integral
+            # goes back to what held the leg when the hold began, and stays there for this hold
+            if abs(c[C_XM] - c[C_Y1]) < 0.5 * cp[a + AX_RES]:
+                c[C_PSIG] -= c[C_PSIG] * min(dt / cp[a + AX_TSTILL], 1.0)
+            else:
+                c[C_PSIG] = c[C_Y2]
+        else:
+            # until the hold begins: where the leg stands (C_Y1 [m]) and the integral (C_Y2 [m s]);
+            # the CMAX's setpoint-filter states, which this law does not use
+            c[C_Y1] = c[C_XM]
+            if alpha >= 1.0:      # anti-windup: hold the integral while the demand is scaled
+                c[C_PSIG] += z[3 + i] * dt
+            c[C_Y2] = c[C_PSIG]
         fdot = alpha * fdff[i] + wf * (fd - c[C_FMEAS])
         u = valve_command(cp, i, s, c[C_XM], c[C_VH], fdot)
         u = min(max(u, -1.0), 1.0)

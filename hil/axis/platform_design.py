@@ -258,7 +258,7 @@ def pack(d: PlatformDesign, cfg, platform: Platform) -> np.ndarray:
                 PC.AX_BV: a["friction_viscous"], PC.AX_MPG: p[L.P_M] * p[L.P_G], PC.AX_X0: a["homing_offset"],
                 PC.AX_LO: -1e9, PC.AX_HI: 1e9,
                 PC.AX_FSX: d.settings["friction_feedforward"] * (a["friction_static"] - a["friction_coulomb"]),
-                PC.AX_VS: a["stribeck_velocity"]}
+                PC.AX_VS: a["stribeck_velocity"], PC.AX_TSTILL: max(p[L.P_TSTILL], d.dt_s), PC.AX_RES: p[L.P_RES]}
         sw_lo, sw_hi = a["software_limit_low"], a["software_limit_high"]
         if sw_lo != 0.0 or sw_hi != 0.0:       # PNU 501 both 0: no software end positions
             m = min(d.settings["end_position_margin"], 0.25 * (sw_hi - sw_lo))

@@ -79,18 +79,16 @@ def _fmt(v) -> str:
 
 def cmd_fidelity(args) -> int:
     """Vestibular fidelity comparison of platforms on a lap; report.json + PNGs."""
-    from hil.cueing.fidelity import evaluate, write_report
+    from hil.cueing.fidelity import evaluate, pair_cueing, write_report
     from hil.cueing.laps import load_lap
-    platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
-    bad = [p for p in platforms if p not in ("3dof", "6dof", "2dof")]
-    if bad or not platforms:
-        return _fail(f"--platforms: unknown {', '.join(bad) or '(none)'}; choose from 3dof,6dof,2dof")
     try:
+        platforms, cueing = pair_cueing(args.platforms, args.cueing)
         stream = load_lap(args.lap)
-        ev = evaluate(stream, platforms)
+        ev = evaluate(stream, platforms, {p: m for p, (_, m) in cueing.items()})
     except InputError as exc:
         return _fail(str(exc))
     meta = {"command": "fidelity", "lap": str(args.lap), "platforms": list(platforms),
+            "cueing": {p: s for p, (s, _) in cueing.items()},
             "samples": len(stream), "sample_time_s": 0.01, "telemetry_counts": stream.counts}
     from hil.acceptance import render_table
     result = write_report(ev, meta, Path(args.report))
@@ -132,6 +130,13 @@ def register(subparsers) -> None:
                                   "Writes report.json and one PNG per channel.\n"
                                   "Exit: 0 PASS, 1 FAIL (a Table 5-1 limit broken), 2 bad input."))
     p.add_argument("lap", metavar="LAP", help=LAP_HELP)
-    p.add_argument("--platforms", default="3dof,6dof,2dof", help="comma list (default 3dof,6dof,2dof)")
+    p.add_argument("--platforms", default=None, metavar="P[,P...]",
+                   help="comma list of 3dof, 6dof, 2dof (default: the platforms the --cueing modes cue, "
+                        "else 3dof,6dof,2dof)")
+    p.add_argument("--cueing", default=None, metavar="MODE[,MODE...]",
+                   help="cueing mode per platform, in --platforms order, or one for all: appendix-d, 3dof, "
+                        "2dof, 6dof, mpc, mpc-2dof, a fixtures/cueing name (3dof-tuned, 2dof-tuned) or a "
+                        "mode YAML path; each must cue its platform (default: each platform's own "
+                        "classical mode)")
     p.add_argument("--report", default="report/fidelity", metavar="DIR", help="output directory")
     p.set_defaults(func=cmd_fidelity)

@@ -6,6 +6,8 @@ from pathlib import Path
 import numpy as np
 
 from hil import table_5_1 as T51
+from hil.cueing.config import FIXTURES, MODES, MPC_DERIVED, AppendixDConfig
+from hil.cueing.errors import CueingError
 from hil.cueing.modes import CueingMode, motion_limits, refusal_fraction
 from hil.cueing.telemetry import DT_S, Stream
 from hil.cueing.stimulus import simulator_motion, vehicle_motion
@@ -16,6 +18,73 @@ CHANNELS = (("fx", "m/s^2"), ("fy", "m/s^2"), ("fz", "m/s^2"), ("wx", "rad/s"), 
 THRESHOLDS = dict(zip((c for c, _ in CHANNELS), (*OTO_THRESHOLD_MPS2, *CANAL_THRESHOLD_RADPS)))
 TABLE_5_1 = {"stroke_m": T51.POSITION_M, "velocity_mps": T51.VELOCITY_M_S, "acceleration_mps2": T51.ACCELERATION_M_S2}
 UNITS = {"stroke_m": "m", "velocity_mps": "m/s", "acceleration_mps2": "m/s^2"}
+PLATFORMS = ("3dof", "6dof", "2dof")
+
+
+class FidelityArgumentError(CueingError):
+    """A --platforms or --cueing list that does not pair one cueing mode with each platform."""
+
+
+def shipped_modes() -> tuple[str, ...]:
+    """Every mode name --cueing takes: the modes, the derived mpc-2dof, each fixtures/cueing/<name>.yaml."""
+    files = sorted(p.stem for p in FIXTURES.glob("*.yaml"))
+    return tuple(dict.fromkeys((*MODES, *MPC_DERIVED, *files)))
+
+
+def cueing_mode(spec: str) -> CueingMode:
+    """The mode named ``spec`` (a mode, ``mpc-2dof``, a shipped ``fixtures/cueing/<name>.yaml`` stem such as
+    ``3dof-tuned``) or read from the mode YAML at path ``spec``."""
+    if spec in MODES or spec in MPC_DERIVED:
+        return CueingMode(spec)
+    if spec in shipped_modes():
+        return CueingMode(str(FIXTURES / f"{spec}.yaml"))
+    if Path(spec).suffix.lower() not in (".yaml", ".yml"):
+        raise FidelityArgumentError(f"--cueing: unknown mode {spec!r}: use one of {', '.join(shipped_modes())} "
+                                    "or a mode YAML file")
+    return CueingMode(spec)
+
+
+def mode_platform(mode: CueingMode) -> str:
+    """The platform a mode cues (appendix-d: the 3-DOF rig)."""
+    return "3dof" if isinstance(mode.config, AppendixDConfig) else mode.config.platform
+
+
+def pair_cueing(platforms: str | None, cueing: str | None) -> tuple[tuple[str, ...], dict[str, tuple[str, CueingMode]]]:
+    """Platforms and {platform: (mode spec, mode)} from the comma lists of --platforms and --cueing.
+
+    Without --cueing each platform gets its own classical mode (the mode named as the platform);
+    with it, one mode per platform or one for all, each cueing that platform; without --platforms
+    the platforms are the modes' own (with neither: 3dof, 6dof, 2dof).
+    """
+    specs = None if cueing is None else tuple(c.strip() for c in cueing.split(","))
+    if specs is not None and (not all(specs)):
+        raise FidelityArgumentError(f"--cueing: empty mode name in {cueing!r}")
+    modes = None if specs is None else [(s, cueing_mode(s)) for s in dict.fromkeys(specs)]
+    if platforms is None:
+        plats = PLATFORMS if modes is None else tuple(mode_platform(m) for _, m in modes)
+    else:
+        plats = tuple(p.strip() for p in platforms.split(",") if p.strip())
+    bad = [p for p in plats if p not in PLATFORMS]
+    if bad or not plats:
+        raise FidelityArgumentError(f"--platforms: unknown {', '.join(bad) or '(none)'}; "
+                                    f"choose from {','.join(PLATFORMS)}")
+    dup = sorted({p for p in plats if plats.count(p) > 1})
+    if dup:
+        raise FidelityArgumentError(f"--platforms: {', '.join(dup)} given more than once")
+    if specs is None:
+        return plats, {p: (p, CueingMode(p)) for p in plats}
+    by_spec = dict(modes)
+    if len(specs) not in (1, len(plats)):
+        raise FidelityArgumentError(f"--cueing: {len(specs)} modes for {len(plats)} platforms ({','.join(plats)}): "
+                                    "give one per platform, or one for all")
+    chosen = specs * len(plats) if len(specs) == 1 else specs
+    out = {}
+    for p, s in zip(plats, chosen, strict=True):
+        own = mode_platform(by_spec[s])
+        if own != p:
+            raise FidelityArgumentError(f"--cueing: mode {s!r} cues the {own} platform, not {p}")
+        out[p] = (s, by_spec[s])
+    return plats, out
 
 
 def scores(veh: np.ndarray, sim: np.ndarray, veh_raw: np.ndarray) -> dict:
@@ -28,18 +97,24 @@ def scores(veh: np.ndarray, sim: np.ndarray, veh_raw: np.ndarray) -> dict:
             "sensed_s": float(np.count_nonzero(sim) * DT_S)}
 
 
-def evaluate(stream: Stream, platforms=("3dof", "6dof", "2dof")) -> dict:
-    """Sensed vehicle vs simulator for each platform: channel scores, Table 5-1 maxima and traces."""
+def evaluate(stream: Stream, platforms=PLATFORMS, cueing: dict | None = None) -> dict:
+    """Sensed vehicle vs simulator for each platform: channel scores, Table 5-1 maxima and traces.
+
+    ``cueing`` maps a platform to the CueingMode (or mode name) that cues it; a platform it does not
+    name gets its own classical mode (the mode named as the platform).
+    """
     vest = Vestibular(DT_S)
     f_v, w_v = vehicle_motion(stream)
     sensed_v = np.column_stack([vest.sense_force(f_v), vest.sense_rotation(w_v)])
     out = {"vehicle": sensed_v, "platforms": {}}
     for name in platforms:
-        res = CueingMode(name).run(stream)
+        mode = (cueing or {}).get(name, name)
+        mode = mode if isinstance(mode, CueingMode) else CueingMode(mode)
+        res = mode.run(stream)
         f_s, w_s = simulator_motion(res)
         sensed_s = np.column_stack([vest.sense_force(f_s), vest.sense_rotation(w_s)])
         ch = {c: scores(sensed_v[:, i], sensed_s[:, i], sensed_v[:, i]) for i, (c, _) in enumerate(CHANNELS)}
-        out["platforms"][name] = {"sensed": sensed_s, "scores": ch, "limits": motion_limits(res),
+        out["platforms"][name] = {"mode": mode.name, "sensed": sensed_s, "scores": ch, "limits": motion_limits(res),
                                   "counts": res.counts,
                                   "refusal": None if res.frame_strokes is None else
                                   refusal_fraction(res.frame_strokes)}

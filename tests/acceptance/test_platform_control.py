@@ -71,6 +71,23 @@ def test_steps_10_to_70_settle_inside_the_band_without_overshoot(axes, report_di
         assert _m(res, f"{a}.overshoot_after_entry_mm").value == 0.0, a
         assert np.isfinite(_m(res, f"{a}.time_in_band_s").value), a
         assert np.all(run.recording[f"a{k}.fault_code"] == 0), a
+        # from rest, inside 1 mm of the nominal throughout (Table 3-1) and still after MC: the
+        # friction the integral stored at rest is released by the hold, so the first move does not
+        # get it on top of the friction feedforward (it led the nominal by up to 3.2 mm) and the leg
+        # does not creep after MC (up to 0.9 mm)
+        assert _m(res, f"{a}.tracking_max_mm").outcome == "PASS", a
+        assert _m(res, f"{a}.oscillation_after_mc_mm").outcome == "PASS", a
+    assert res.outcome == "PASS"
+
+
+@pytest.mark.parametrize("axes", [1, 2, 3, (1, 2, 3)], ids=["a1", "a2", "a3", "all"])
+def test_steps_70_to_10_pass_every_step_decision(axes):
+    # down to the end position: the reference stops 0.25 mm inside it while its filter still runs;
+    # MC waits for both to rest, so a rear axis alone no longer lands after MC (0.13 mm before)
+    _, res = run_step(axes, 70, 10, load="empty", control="platform")
+    assert res.outcome == "PASS", [m.name for m in res.failures]
+    for k in np.atleast_1d(axes):
+        assert _m(res, f"a{k}.oscillation_after_mc_mm").value <= 0.01, k
 
 
 def test_antiphase_roll_steps_of_the_rear_pair_with_a_driver():
