@@ -45,6 +45,7 @@ class Cpu:
         self.step = [0] * N_PROGRAMS
         self.active = [False] * N_PROGRAMS
         self.faults = {"div_zero": 0}
+        self.programs = list(programs)   # the program objects, for a compiled twin of the scan
         ns = dict(self.memory.areas)
         ns.update(TEND=self.memory.timer_end_s, STEP=self.step, ACTIVE=self.active, ctx=self,
                   CFM={n: f.call for n, f in self.functions.items()}, _swap=_swap, _s16=_s16,

@@ -158,6 +158,8 @@ STEP_WINDOW_MM = STROKE_WINDOW_MM
 def cmd_step_test(args) -> int:
     """Step-response acceptance of one axis (or of each in turn) through frames, the program and the axis."""
     from hil.acceptance.step import run_step
+    from hil.bench.loop_select import select_loop
+    select_loop(args.loop)
     lo, hi = STEP_WINDOW_MM
     for opt, v in (("--from", args.from_mm), ("--to", args.to_mm)):
         if not lo <= v <= hi:
@@ -182,6 +184,8 @@ def cmd_step_test(args) -> int:
 def cmd_lap(args) -> int:
     """Live-lap acceptance on the virtual rig."""
     from hil.acceptance.lap_run import run_lap   # numba and the cueing load only when a command runs
+    from hil.bench.loop_select import select_loop
+    select_loop(args.loop)
     return _acceptance(lambda: run_lap(args.lap, args.cueing, args.platform, args.rig, args.program,
                                        faults_from(args), args.load, args.duration, control=args.control),
                        "lap", args.report)
@@ -213,6 +217,8 @@ def register(sub) -> None:
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
     add_load_option(p, "empty")
     add_control_option(p)
+    p.add_argument("--loop", default=None, choices=("compiled", "interpreted"), help="scan loop: compiled (default) "
+                   "or the interpreted reference; what the compiled loop cannot run falls back, as report.json says")
     p.add_argument("--report", default="build/hil/step", help="report directory (default build/hil/step)")
     p.set_defaults(func=cmd_step_test)
 
@@ -237,6 +243,8 @@ def register(sub) -> None:
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
     add_load_option(p, "driver")
     add_control_option(p)
+    p.add_argument("--loop", default=None, choices=("compiled", "interpreted"), help="scan loop: compiled (default) "
+                   "or the interpreted reference; what the compiled loop cannot run falls back, as report.json says")
     p.add_argument("--duration", type=duration_arg, default=None, help="use only the first S seconds of the lap")
     p.add_argument("--report", default="build/hil/lap", help="report directory (default build/hil/lap)")
     add_fault_options(p)

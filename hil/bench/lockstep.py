@@ -19,6 +19,9 @@ from hil.axis import layout as L
 from hil.rig.platform_body import N_B
 from hil.axis.cmax import FAULTS
 from hil.cueing.frame import FrameLayout, load_layout
+from hil.bench.compiled_loop import CompiledRig
+from hil.bench.compiled_run import scan_compiled
+from hil.bench.loop_select import choose_loop
 from hil.bench.recorder import Recorder, bench_channels
 from hil.bench.safe_state import ACK_WORD, STATUS_WORD
 from hil.rig.virtual_rig import VirtualRig
@@ -30,8 +33,6 @@ PA_PER_BAR = 1e5
 FRAME_S = FRAME_PERIOD_S
 #: the PLC words of each slot the recorder reads: the masked stroke register and the setpoint word
 STROKE_REGISTERS = (106, 107, 108)
-
-
 @dataclass(frozen=True)
 class RunFaults:
     """Faults injected into one run (times in s of the lap clock, i.e. from the first frame)."""
@@ -229,7 +230,8 @@ def strokes_frame(layout: FrameLayout, t_s: float, strokes, phase: str):
 
 def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFaults(),
                  layout: FrameLayout | None = None, settle_s: float = 1.0, startup_limit_s: float = 15.0,
-                 progress=None, preroll: bool = True, lap_signals: dict | None = None) -> BenchRun:
+                 progress=None, preroll: bool = True, lap_signals: dict | None = None,
+                 loop: str | None = None) -> BenchRun:
     """Run the rig with a frame sequence (objects with t_s, pose, strokes, frame_bytes) [s, mm].
 
     The rig first starts up with no frames (the program's P1), is brought to the first strokes
@@ -241,11 +243,31 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
 
     Per PLC scan, four named steps: send the frames that are due (:meth:`_Lockstep.send_due`),
     deliver what the wire lets arrive (:meth:`_Lockstep.deliver`), scan the rig with its faults,
-    and record (:meth:`_Lockstep.record`).
+    and record (:meth:`_Lockstep.record`). ``loop`` (see :func:`choose_loop`): "interpreted" runs
+    these steps in Python, the reference; "compiled" plans the frames and the wire first (they do
+    not depend on the rig) and runs the scans in compiled code (hil.bench.compiled_loop), with the
+    same recording bit for bit. The metadata say which loop ran, and why when it fell back.
     """
     layout = layout or load_layout()
+    loop, fallback = choose_loop(rig, loop, _Tape.ROW_FIELDS)
+    engine = CompiledRig(rig) if loop == "compiled" else None
     startup_s = start_up(rig, startup_limit_s)
     run = _Lockstep(rig, list(frames), faults, layout, preroll, settle_s)
+    if engine is None:
+        end_t = _scan_interpreted(run, rig, faults, settle_s, progress)
+    else:
+        end_t = scan_compiled(run, engine, settle_s, _Tape.ROW_FIELDS,
+                              lambda t: apply_rig_faults(rig, faults, run.events, t), progress)
+    rec = _recording(run.tape, rig, lap_signals or {})
+    meta = {"startup_s": startup_s, "lap_start_s": run.lap_start, "preroll_frames": len(run.pre),
+            "driven_axes": list(run.axes), "scan_s": rig.scan_s, "faults": faults.describe(), "loop": loop}
+    if fallback:
+        meta["loop_fallback"] = fallback
+    return BenchRun(rec, run.counts(), startup_s, run.lap_start, run.t_run0 + (end_t or 0.0), run.axes, meta)
+
+
+def _scan_interpreted(run: _Lockstep, rig: VirtualRig, faults: RunFaults, settle_s: float, progress) -> float:
+    """The scan loop in Python, step by step (the reference); returns the run time of the last send [s]."""
     last_report, end_t = -1.0, None
     while True:
         rt = rig.t_s - run.t_run0          # run clock [s]; rt - lap_rel is the lap clock faults use
@@ -260,11 +282,7 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
         if run.all_sent and end_t is None:
             end_t = rt
         if end_t is not None and rt >= end_t + settle_s:
-            break
-    rec = _recording(run.tape, rig, lap_signals or {})
-    meta = {"startup_s": startup_s, "lap_start_s": run.lap_start, "preroll_frames": len(run.pre),
-            "driven_axes": list(run.axes), "scan_s": rig.scan_s, "faults": faults.describe()}
-    return BenchRun(rec, run.counts(), startup_s, run.lap_start, run.t_run0 + (end_t or 0.0), run.axes, meta)
+            return end_t
 
 
 class _Lockstep:
@@ -324,14 +342,18 @@ class _Lockstep:
         receiver = self.rig.station.receiver
         for data in self.wire.deliver(rt):
             receiver.push(data)
-            try:
-                vals = self.layout.decode(data)
-            except ValueError:
-                continue
-            for i, name in enumerate(self.field_names):
-                if name in vals and not 10 <= vals[name] & 0xFF <= 130:
-                    self.refused[i] += 1
-                    self.n_refused += 1
+            self.count_refusals(data)
+
+    def count_refusals(self, data: bytes) -> None:
+        """Count each stroke of the datagram that the program's 10..130 window will refuse."""
+        try:
+            vals = self.layout.decode(data)
+        except ValueError:
+            return
+        for i, name in enumerate(self.field_names):
+            if name in vals and not 10 <= vals[name] & 0xFF <= 130:
+                self.refused[i] += 1
+                self.n_refused += 1
 
     def record(self) -> None:
         """One row of the tape after the scan: state arrays, PLC words, status, command, counters."""

@@ -56,10 +56,15 @@ class VirtualRig:
     """Station + three CMAX/VPWP/DNCI axes + platform, advanced in lock-step on simulated time."""
 
     def __init__(self, station: Station, cfg: RigConfig, platform: str = "3dof",
-                 load: str | LoadCase = "empty", limit_refusal: str = "warn", control=None):
+                 load: str | LoadCase = "empty", limit_refusal: str = "warn", control=None, loop: str | None = None):
         """``control``: "cmax" (three CMAX position loops), "platform" (hil.axis.platform_control,
         designed for this rig and load case), a ready ``PlatformDesign`` (e.g. designed for another
-        load case, for robustness runs), or None for rig.yaml's ``control.mode``."""
+        load case, for robustness runs), or None for rig.yaml's ``control.mode``. ``loop``: the scan
+        loop lock-step runs of this rig take ("compiled" or "interpreted", see
+        hil.bench.lockstep.choose_loop; None: the process default)."""
+        if loop not in (None, "compiled", "interpreted"):
+            raise InputError(f"loop must be compiled or interpreted, got {loop!r}")
+        self.loop = loop
         self.station = station
         self.cfg = cfg
         self.platform = Platform.from_config(cfg.platform, platform)
@@ -109,13 +114,15 @@ class VirtualRig:
     def from_files(cls, program: str | Path, rig_yaml: str | Path | RigConfig = DEFAULT_RIG, platform: str = "3dof",
                    load: str | LoadCase = "empty", frame_yaml: str | Path | None = None,
                    limit_refusal: str = "warn", axis_overrides: dict[str, float] | None = None,
-                   control=None) -> VirtualRig:
+                   control=None, loop: str | None = None) -> VirtualRig:
         """Load the PLC program and rig YAML (or take a loaded ``RigConfig``); axis_overrides replaces SI
-        axis values on all axes; ``control`` as for the constructor (None: rig.yaml's ``control.mode``)."""
+        axis values on all axes; ``control`` and ``loop`` as for the constructor (None: rig.yaml's
+        ``control.mode``, the process default loop)."""
         cfg = rig_yaml if isinstance(rig_yaml, RigConfig) else load_rig_config(rig_yaml)
         if axis_overrides:
             cfg = cfg.with_axis(**axis_overrides)
-        return cls(Station.from_file(program, frame_yaml=frame_yaml), cfg, platform, load, limit_refusal, control)
+        return cls(Station.from_file(program, frame_yaml=frame_yaml), cfg, platform, load, limit_refusal, control,
+                   loop)
 
     def ready(self, axes, motion_complete: bool = False) -> bool:
         """True once each of ``axes`` (1..3) is referenced and has acknowledged START (the program's

@@ -12,6 +12,8 @@ import time
 import numpy as np
 import pytest
 
+from hil.axis import layout as L
+from hil.axis.integrator import advance, physics_only
 from hil.bench.lockstep import run_lockstep
 from hil.acceptance.lap_run import PROGRAMS
 from hil.bench.realtime import build_realtime_rig
@@ -44,6 +46,58 @@ def test_bench_lockstep_dr2_lap(dr2_npz, platform):
     print(f"lock-step DR2 lap {platform}, profiler off: best {sim / min(walls):.1f}x, median "
           f"{sim / float(np.median(walls)):.1f}x real time (walls {', '.join(f'{w:.2f}' for w in walls)} s)")
     assert len(run.recording) > 90_000
+
+
+def _physics_walls(rig, sim_s: float) -> tuple[float, float]:
+    """Wall time [s] of ``sim_s`` of physics alone (valves held open, as test_bench_axis does) and of
+    physics + the CMAX control law, on copies of the rig's arrays."""
+    P, S, C, B = rig.P.copy(), rig.S.copy(), rig.C.copy(), rig.B.copy()
+    S[:, L.S_CMD] = np.array([0.2, -0.2, 0.1])
+    n_sub = int(round(sim_s / rig.dt_sub))
+    physics_only(P, S, B, rig.BP, 10, rig.dt_sub)   # compiled already; loads the cache
+    t0 = time.perf_counter()
+    physics_only(P, S, B, rig.BP, n_sub, rig.dt_sub)
+    t_phys = time.perf_counter() - t0
+    P, S, C, B = rig.P.copy(), rig.S.copy(), rig.C.copy(), rig.B.copy()
+    t0 = time.perf_counter()
+    advance(P, S, C, B, rig.BP, n_sub // rig.substeps, rig.substeps, rig.dt_sub)
+    return t_phys, time.perf_counter() - t0
+
+
+@pytest.mark.parametrize("platform", ["2dof", "3dof"])
+def test_bench_lockstep_compiled_vs_interpreted(dr2_npz, platform):
+    """Issue 10 item 3: the whole lock-step loop compiled and interpreted, and the compiled physics
+    alone, in one run on the DR2 lap (goal: compiled >= 300x and >= 0.4 of the physics-only rate)."""
+    source = FrameSource(str(dr2_npz), "2dof" if platform == "2dof" else "appendix-d")
+    frames = list(source)
+    walls: dict[str, list[float]] = {"compiled": [], "interpreted": [], "physics": [], "physics+law": []}
+    sim, first = 0.0, None
+    for k in range(4):   # a first compiled run loads (or compiles) the loop; then three of each, interleaved
+        for loop in (("compiled",) if k == 0 else ("compiled", "interpreted")):
+            rig = VirtualRig.from_files(PROGRAMS[platform], DEFAULT_RIG, platform=platform)
+            rig.warm_up()
+            t0 = time.perf_counter()
+            run = run_lockstep(rig, frames, layout=source.layout, loop=loop)
+            wall = time.perf_counter() - t0
+            assert run.metadata["loop"] == loop
+            sim = float(run.recording.t[-1] - run.recording.t[0] + run.startup_s)
+            if k == 0:
+                first = wall
+                continue
+            walls[loop].append(wall)
+        if k:
+            t_phys, t_law = _physics_walls(rig, sim)
+            walls["physics"].append(t_phys)
+            walls["physics+law"].append(t_law)
+    best = {k: sim / min(v) for k, v in walls.items()}
+    med = {k: sim / float(np.median(v)) for k, v in walls.items()}
+    print(f"\nlock-step DR2 lap {platform}, {sim:.1f} s simulated (start-up included); first compiled run "
+          f"{first:.2f} s wall (generating/loading the compiled loop)")
+    for k in walls:
+        print(f"  {k:12s} best {best[k]:7.1f}x  median {med[k]:7.1f}x real time")
+    print(f"  compiled / interpreted: {best['compiled'] / best['interpreted']:.1f}x faster; compiled / physics-only "
+          f"rate: best {best['compiled'] / best['physics']:.2f}, median {med['compiled'] / med['physics']:.2f} "
+          f"(goal >= 0.4); goal >= 300x real time")
 
 
 def test_bench_realtime_overruns_and_latency():
