@@ -14,6 +14,7 @@ COMMAND_MODULES = [
     "hil.bench.realtime",
     "hil.bench.safe_status",
     "hil.campaign.commands",
+    "hil.tuning.commands",
 ]
 
 

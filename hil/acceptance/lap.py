@@ -7,7 +7,8 @@ commanded and actual motion; software end positions never crossed and
 end stops never hit; faults. For the run: frames sent, received, lost and refused by the PLC
 window, and that the counts add up. For the rear pair, when both are driven: growth of the
 antiphase tracking error beyond what the commanded motion explains (hil.acceptance.antiphase),
-the seed's 6.2 finding.
+the seed's 6.2 finding. The cueing's vestibular fidelity score (`fidelity_score`, INFO; the score
+`hil tune` optimises, README "Tuning the cueing"), from the sensed channels the lap records.
 """
 from __future__ import annotations
 
@@ -15,6 +16,10 @@ import numpy as np
 
 from hil.axis.fhpp import S_ACK, S_FAULT
 from hil.bench.lockstep import FRAME_S, BenchRun
+from hil.cueing.fidelity import CHANNELS, scores
+from hil.cueing.source import ZERO_POINT_MM, ramp_mm
+from hil.cueing.telemetry import DT_S, G_MPS2
+from hil.cueing.vestibular import Vestibular
 from hil.acceptance import signals
 from hil.acceptance.freeze import freeze_finding, frozen_in_run, live_mask
 from hil.acceptance.lagged_tracking import lagged_tracking
@@ -36,6 +41,15 @@ STROKE_REF_M = 0.070      # the reference zero point (seed 6.2, Fig 6-14)
 CMD_MAX_LAG_S = 1.0
 LAG_GOAL_S = 0.15
 SMALL_ANGLE_RAD = 0.15
+#: the fidelity score (README "Tuning the cueing"): the sensed channels each platform can move,
+#: the weight of each channel, and the weights of its two terms (RMSE against a platform at rest,
+#: 1 - correlation); 0 is perfect, 1 is what a platform that does not move gives
+FIDELITY_CHANNELS = {"2dof": ("fx", "fz", "wy"), "3dof": ("fx", "fy", "fz", "wx", "wy")}
+FIDELITY_WEIGHTS = {"fx": 1.0, "fy": 1.0, "fz": 0.5, "wx": 0.5, "wy": 0.5}
+FIDELITY_TERMS = {"rmse": 0.5, "corr": 0.5}
+SRC_FIDELITY = "README 'Tuning the cueing': fidelity score (per-channel RMSE vs a resting platform, correlation)"
+#: a channel whose vehicle motion a resting platform matches within this RMS has nothing to cue
+NOTHING_TO_CUE = 1e-9
 
 
 def _rising(bits: np.ndarray) -> int:
@@ -56,7 +70,89 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
     res.metadata["motion"] = {"smooth_s": SMOOTH_S, "from_s": float(run.lap_start_s)}
     if all(k in run.driven_axes for k in (2, 3)):
         _rear_pair(res, run, sel, live_setpoints[2] & live_setpoints[3])
+    _fidelity(res, run)
     return res
+
+
+def resting_sensed(n: int) -> np.ndarray:
+    """Sensed motion (n, 6) of a platform that does not move: gravity alone on z (Tables 4-1, 4-2)."""
+    vest = Vestibular(DT_S)
+    return np.column_stack([vest.sense_force(np.tile([0.0, 0.0, G_MPS2], (n, 1))),
+                            vest.sense_rotation(np.zeros((n, 3)))])
+
+
+def fidelity_channels(veh: np.ndarray, sim: np.ndarray, platform: str) -> dict:
+    """Per channel of the platform: RMSE and correlation of sensed simulator against sensed vehicle
+    (hil fidelity's scores), the RMSE a resting platform gives, and the channel's term of the score
+    (None where the vehicle gives nothing to cue)."""
+    veh, sim = np.asarray(veh, float), np.asarray(sim, float)
+    rest = resting_sensed(len(veh))
+    index = {c: i for i, (c, _) in enumerate(CHANNELS)}
+    out = {}
+    for c in FIDELITY_CHANNELS[platform]:
+        i = index[c]
+        s = scores(veh[:, i], sim[:, i], veh[:, i])
+        rest_rmse = float(np.sqrt(np.mean((veh[:, i] - rest[:, i]) ** 2)))
+        term = (FIDELITY_TERMS["rmse"] * s["rmse"] / rest_rmse + FIDELITY_TERMS["corr"] * (1.0 - s["corr"])
+                if rest_rmse > NOTHING_TO_CUE else None)
+        out[c] = {"rmse": s["rmse"], "corr": s["corr"], "rest_rmse": rest_rmse, "term": term}
+    return out
+
+
+def fidelity_score(veh: np.ndarray, sim: np.ndarray, platform: str) -> float:
+    """The fidelity score of one lap [1]: the FIDELITY_WEIGHTS-weighted mean over the platform's
+    channels with something to cue of 0.5 RMSE / RMSE_rest + 0.5 (1 - correlation), sensed (N, 6)
+    vehicle against sensed simulator; 0 perfect, 1 a resting platform; NaN: nothing to cue."""
+    ch = fidelity_channels(veh, sim, platform)
+    used = {c: v["term"] for c, v in ch.items() if v["term"] is not None}
+    if not used:
+        return float("nan")
+    return float(sum(FIDELITY_WEIGHTS[c] * t for c, t in used.items()) / sum(FIDELITY_WEIGHTS[c] for c in used))
+
+
+def _frame_rows(run: BenchRun, first_row: int, n: int) -> np.ndarray:
+    """Recording rows of n consecutive frames from the one recorded first at ``first_row`` (a frame's
+    values are held from the scan after its send: the row a little before the next frame's)."""
+    t, scan = run.recording.t, run.metadata["scan_s"]
+    rows = np.searchsorted(t, t[first_row] + FRAME_S * np.arange(n) + 0.5 * (FRAME_S - scan))
+    return np.clip(rows, 0, t.size - 1)
+
+
+def _lap_frames(run: BenchRun, first_row: int) -> int | None:
+    """How many lap frames the run sent (the recording marks where they start, not where they end):
+    the frames after the first lap frame are the lap's, then the sender's ramp-out to the zero point
+    (hil.cueing.source), which is recognised by its strokes. None if no split fits (a stall there)."""
+    c, t, scan = run.counts, run.recording.t, run.metadata["scan_s"]
+    ramp_in = int(round((t[first_row] - scan - run.lap_start_s) / FRAME_S))
+    m = c["frames_generated"] - c["frames_preroll"] - ramp_in        # lap + ramp-out
+    if m < 1:
+        return None
+    rows = _frame_rows(run, first_row, m)
+    cmd = np.column_stack([run.recording[f"a{k}.stroke_cmd_mm"][rows] for k in (1, 2, 3)])
+    longest = len(ramp_mm((0.0,) * 3, (1000.0,) * 3))               # a ramp over a metre: longer than any
+    for n in range(max(1, m - longest), m + 1):
+        pts = np.rint(ramp_mm(cmd[n - 1], (ZERO_POINT_MM,) * 3))
+        if len(pts) == m - n and np.array_equal(pts, cmd[n:]):
+            return n
+    return None
+
+
+def _fidelity(res: TestResult, run: BenchRun) -> None:
+    """The cueing's fidelity score on this lap (INFO), from the sensed channels the lap recorded."""
+    platform = run.metadata.get("platform")
+    if platform not in FIDELITY_CHANNELS or "vest.vehicle_fx" not in run.recording:
+        return
+    live = np.flatnonzero(np.isfinite(run.recording["vest.vehicle_fx"]))
+    n = _lap_frames(run, int(live[0])) if live.size else None
+    score = float("nan")
+    if n:
+        rows = _frame_rows(run, int(live[0]), n)
+        veh = np.column_stack([run.recording[f"vest.vehicle_{c}"][rows] for c, _ in CHANNELS])
+        sim = np.column_stack([run.recording[f"vest.sim_{c}"][rows] for c, _ in CHANNELS])
+        score = fidelity_score(veh, sim, platform)
+    res.measure("cueing.fidelity_score", score, "1", informational=True,
+                description=f"{SRC_FIDELITY}; 0 perfect, 1 a platform at rest (the score `hil tune` minimises)"
+                + ("" if n else "; the lap frames could not be told from the ramp-out (NaN)"))
 
 
 def _frames(res: TestResult, run: BenchRun) -> None:

@@ -85,21 +85,22 @@ def check_out_dir(path: Path) -> None:
 
 
 @contextmanager
-def _lock(out: Path):
-    """Hold DIR's lock file for the session (released by the kernel if the driver is killed)."""
+def _lock(out: Path, lock_file: str = LOCK_FILE, what: str = "hil campaign"):
+    """Hold DIR's lock file for the session (released by the kernel if the driver is killed);
+    ``what`` names the command in the refusal (`hil tune` holds its own lock file the same way)."""
     try:
         import fcntl
     except ImportError:          # not POSIX: no lock
         yield
         return
-    f = open(out / LOCK_FILE, "a+")
+    f = open(out / lock_file, "a+")
     try:
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             f.seek(0)
             other = f.read().strip() or "?"
-            raise CampaignRunError(f"--out {out}: another hil campaign is running on it (pid {other})") from None
+            raise CampaignRunError(f"--out {out}: another {what} is running on it (pid {other})") from None
         f.seek(0)
         f.truncate()
         f.write(f"{os.getpid()}\n")
@@ -155,6 +156,11 @@ def _client(scheduler: str | None, workers: int | None, allowed_failures: int | 
             client.close()
     finally:
         cluster.close()
+
+
+#: the cluster and the DIR lock as other drivers (hil.tuning) use them: the same code, not a copy
+dask_client = _client
+dir_lock = _lock
 
 
 def _workers(client, known: dict | None = None) -> dict:

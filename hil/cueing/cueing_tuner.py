@@ -15,6 +15,7 @@ Search: a scrambled Sobol sample (scipy.stats.qmc, fixed seed) of the box below,
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 import time
@@ -38,20 +39,49 @@ PARAMS = {
 SEED_TILT_RATE_DEGPS = (3.0, 3.6)
 
 
-def config_of(platform: str, x) -> object:
-    """The WashoutConfig of a parameter vector (the shipped YAML with the tuned values replaced)."""
-    p = dict(zip((n for n, _, _ in PARAMS[platform]), (float(v) for v in x)))
-    base = load_config(platform)
+#: damping of the translational and tilt filters: tunable too (`hil tune`), not in PARAMS' box
+DAMPING = (("trans_zeta", 0.5, 2.0), ("tilt_zeta", 0.5, 2.0))
+#: every name with_params understands, and its default range (PARAMS' widest, then DAMPING)
+TUNABLE = {n: (lo, hi) for box in (*PARAMS.values(), DAMPING) for n, lo, hi in box}
+
+
+def with_params(base, p: dict) -> object:
+    """``base`` (a WashoutConfig) with the named parameters of TUNABLE replaced (the others kept)."""
     sf, lf, sw = list(base.scale_f), list(base.limit_f_mps2), list(base.scale_w)
     for i, ax in enumerate("xyz"):
         sf[i] = p.get(f"scale_f{ax}", sf[i])
         lf[i] = p.get(f"limit_f{ax}", lf[i])
         sw[i] = p.get(f"scale_w{ax}", sw[i])
-    frac = p["tilt_rate_fraction"]
-    return base.replace(scale_f=tuple(sf), limit_f_mps2=tuple(lf), scale_w=tuple(sw),
-                        tilt_omega_n=p["tilt_omega_n"], trans_omega_n=p["trans_omega_n"],
-                        tilt_rate_limit_radps=tuple(math.radians(frac * r) for r in SEED_TILT_RATE_DEGPS),
-                        prefilter_hz=p["prefilter_hz"])
+    kw = {}
+    if "tilt_rate_fraction" in p:
+        kw["tilt_rate_limit_radps"] = tuple(math.radians(p["tilt_rate_fraction"] * r) for r in SEED_TILT_RATE_DEGPS)
+    for name, field_name in (("tilt_omega_n", "tilt_omega_n"), ("trans_omega_n", "trans_omega_n"),
+                             ("prefilter_hz", "prefilter_hz"), ("trans_zeta", "trans_zeta"),
+                             ("tilt_zeta", "tilt_zeta")):
+        if name in p:
+            kw[field_name] = p[name]
+    return base.replace(scale_f=tuple(sf), limit_f_mps2=tuple(lf), scale_w=tuple(sw), **kw)
+
+
+def params_of(cfg, names) -> dict:
+    """The values of the named TUNABLE parameters in a WashoutConfig (the inverse of with_params;
+    the tilt-rate fraction is the roll limit's fraction of the seed's 3 deg/s)."""
+    out = {}
+    for n in names:
+        if n[:-1] in ("scale_f", "limit_f", "scale_w"):
+            seq = {"scale_f": cfg.scale_f, "limit_f": cfg.limit_f_mps2, "scale_w": cfg.scale_w}[n[:-1]]
+            out[n] = float(seq["xyz".index(n[-1])])
+        elif n == "tilt_rate_fraction":
+            out[n] = math.degrees(cfg.tilt_rate_limit_radps[0]) / SEED_TILT_RATE_DEGPS[0]
+        else:
+            out[n] = float(getattr(cfg, n))
+    return out
+
+
+def config_of(platform: str, x) -> object:
+    """The WashoutConfig of a parameter vector (the shipped YAML with the tuned values replaced)."""
+    p = dict(zip((n for n, _, _ in PARAMS[platform]), (float(v) for v in x)))
+    return with_params(load_config(platform), p)
 
 
 class Objective:
@@ -139,35 +169,48 @@ def _simplex(x0, lo, hi) -> np.ndarray:
     return np.array(pts)
 
 
-def yaml_text(platform: str, x, header: list[str]) -> str:
-    """The tuned mode as YAML (the shipped file's structure), with a comment header."""
-    cfg = config_of(platform, x)
-    deg = [round(math.degrees(r), 4) for r in cfg.tilt_rate_limit_radps]
+def yaml_text(platform: str, x, header: list[str], cfg=None, note: str | None = None, exact: bool = False) -> str:
+    """The tuned mode as YAML (the shipped file's structure), with a comment header: the
+    configuration of ``x`` on the shipped mode, or ``cfg``; ``exact`` writes every number so that
+    it reads back as the same float (4 significant digits otherwise)."""
+    cfg = config_of(platform, x) if cfg is None else cfg
+    deg = [math.degrees(r) for r in cfg.tilt_rate_limit_radps]
+    lp = cfg.rot_lp_omega_b
+    if exact:
+        def g(v):
+            return repr(float(v))
+        rates = f"[{g(deg[0])}, {g(deg[1])}]"
+        variant = json.dumps(f"{cfg.variant_note}; {note}" if note else cfg.variant_note)
+    else:
+        def g(v):
+            return f"{v:.4g}"
+        rates = f"[{round(deg[0], 4):g}, {round(deg[1], 4):g}]"
+        variant = f'"{cfg.variant_note}; {note or "tuned baseline for mpc (hil/cueing/cueing_tuner.py)"}"'
     lines = [f"# {h}" for h in header] + [
-        f"mode: {platform}",
-        f"platform: {platform}",
-        f'variant: "{cfg.variant_note}; tuned baseline for mpc (hil/cueing/cueing_tuner.py)"',
+        f"mode: {cfg.name if cfg is not None else platform}",
+        f"platform: {cfg.platform}",
+        f"variant: {variant}",
         f"sample_time_s: {cfg.sample_time_s:g}",
-        f"prefilter_hz: {cfg.prefilter_hz:.4g}",
+        f"prefilter_hz: {'null' if cfg.prefilter_hz is None else g(cfg.prefilter_hz)}",
         "scale:",
-        f"  f: [{', '.join(f'{v:.4g}' for v in cfg.scale_f)}]",
-        f"  w: [{', '.join(f'{v:.4g}' for v in cfg.scale_w)}]",
-        f"limit_f_mps2: [{', '.join(f'{v:.4g}' for v in cfg.limit_f_mps2)}]",
+        f"  f: [{', '.join(g(v) for v in cfg.scale_f)}]",
+        f"  w: [{', '.join(g(v) for v in cfg.scale_w)}]",
+        f"limit_f_mps2: [{', '.join(g(v) for v in cfg.limit_f_mps2)}]",
         f"rates_source: {cfg.rates_source}",
         "translational:",
         f"  variant: {cfg.trans_variant}",
-        f"  zeta: {cfg.trans_zeta:g}",
-        f"  omega_n_radps: {cfg.trans_omega_n:.4g}",
-        f"  omega_b_radps: {cfg.trans_omega_b:g}",
+        f"  zeta: {g(cfg.trans_zeta) if exact else f'{cfg.trans_zeta:g}'}",
+        f"  omega_n_radps: {g(cfg.trans_omega_n)}",
+        f"  omega_b_radps: {g(cfg.trans_omega_b) if exact else f'{cfg.trans_omega_b:g}'}",
         "tilt:",
         f"  enabled: {str(cfg.tilt_enabled).lower()}",
-        f"  zeta: {cfg.tilt_zeta:g}",
-        f"  omega_n_radps: {cfg.tilt_omega_n:.4g}",
-        f"  rate_limit_degps: [{deg[0]:g}, {deg[1]:g}]",
+        f"  zeta: {g(cfg.tilt_zeta) if exact else f'{cfg.tilt_zeta:g}'}",
+        f"  omega_n_radps: {g(cfg.tilt_omega_n)}",
+        f"  rate_limit_degps: {rates}",
         "rotational:",
-        f"  hp_omega_n_radps: {cfg.rot_omega_n:g}",
-        f"  lp_omega_b_radps: {cfg.rot_lp_omega_b:g}",
-        f"  rate_omega_c_radps: {cfg.rate_omega_c:g}",
+        f"  hp_omega_n_radps: {g(cfg.rot_omega_n) if exact else f'{cfg.rot_omega_n:g}'}",
+        f"  lp_omega_b_radps: {'null' if lp is None else (g(lp) if exact else f'{lp:g}')}",
+        f"  rate_omega_c_radps: {g(cfg.rate_omega_c) if exact else f'{cfg.rate_omega_c:g}'}",
         f"  use_roll: {str(cfg.use_roll).lower()}",
         f"  use_yaw: {str(cfg.use_yaw).lower()}",
     ]

@@ -1,0 +1,89 @@
+"""One trial's evaluation: a cueing configuration on a set of laps, scored and checked.
+
+Per lap: the fidelity score of `hil lap` (hil.acceptance.lap.fidelity_score: sensed vehicle against
+sensed simulator, the same function on the same signals), the hard constraints of the classical
+baseline's tuner on the commanded strokes (hil.cueing.mpc_compare.constraint_violations: Table 5-1
+on every moving actuator, the 10..130 mm window, the tilt-rate thresholds) and the workspace used.
+Over the set: the mean score of the laps that have something to cue, the largest workspace, the
+violations summed. Runs in a Dask worker; laps and their sensed vehicle motion are cached per process.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+import traceback
+from functools import lru_cache
+
+import numpy as np
+
+from plc_emulator.input_error import InputError
+
+from hil.acceptance.lap import fidelity_channels, fidelity_score
+from hil.acceptance.lap_run import head
+from hil.cueing.config import load_config
+from hil.cueing.cueing_tuner import with_params
+from hil.cueing.laps import load_lap
+from hil.cueing.modes import CueingMode
+from hil.cueing.mpc_compare import MOVING, STROKE_WINDOW_MM, constraint_excess, constraint_violations, sensed
+
+
+@lru_cache(maxsize=32)
+def lap_data(lap: str, duration_s: float | None) -> tuple:
+    """(stream, sensed vehicle motion (N, 6)) of a lap as `hil lap LAP [--duration S]` loads it."""
+    stream = load_lap(lap)
+    if duration_s is not None:
+        stream = head(stream, duration_s)
+    return stream, sensed(stream)
+
+
+@lru_cache(maxsize=8)
+def _base(cueing: str):
+    return load_config(cueing)
+
+
+def workspace_used(stroke_mm: np.ndarray, platform: str) -> float:
+    """Fraction [1] of the 10..130 mm window the moving actuators' strokes span (the largest)."""
+    s = np.asarray(stroke_mm, float)[:, [k - 1 for k in MOVING[platform]]]
+    lo, hi = STROKE_WINDOW_MM
+    return float(np.max(np.ptp(s, axis=0)) / (hi - lo)) if len(s) else 0.0
+
+
+def evaluate_config(cfg, platform: str, laps) -> dict:
+    """Score ``cfg`` (a WashoutConfig) on ``laps`` (dicts: label, lap, duration_s): per lap and over the set."""
+    mode = CueingMode(cfg.name, cfg)
+    per = {}
+    for lap in laps:
+        stream, veh = lap_data(lap["lap"], lap["duration_s"])
+        res = mode.run(stream)
+        sim = sensed(stream, res)
+        bad = constraint_violations(res, platform)
+        per[lap["label"]] = {
+            "score": fidelity_score(veh, sim, platform),
+            "channels": fidelity_channels(veh, sim, platform),
+            "violations": {k: v for k, v in bad.items() if v}, "violation_samples": int(sum(bad.values())),
+            "excess": constraint_excess(res, platform), "workspace": workspace_used(res.stroke_mm, platform)}
+    scored = [v["score"] for v in per.values() if math.isfinite(v["score"])]
+    return {"score": float(np.mean(scored)) if scored else float("nan"),
+            "workspace": max((v["workspace"] for v in per.values()), default=0.0),
+            "violation_samples": sum(v["violation_samples"] for v in per.values()),
+            "excess": float(sum(v["excess"] for v in per.values())), "laps": per}
+
+
+def evaluate_task(task: dict) -> dict:
+    """Run in a worker: the configuration of ``task`` (cueing, platform, params, laps) evaluated;
+    ``error`` (one line) instead when it cannot be (bad input found now, or a bug: with its traceback)."""
+    t0 = time.perf_counter()
+    out = {"number": task.get("number"), "pid": os.getpid()}
+    try:
+        cfg = with_params(_base(task["cueing"]), task["params"])
+        out.update(evaluate_config(cfg, task["platform"], task["laps"]))
+        if not math.isfinite(out["score"]):
+            out["error"] = "no lap of the set has anything this platform can cue"
+    except InputError as exc:
+        out["error"] = str(exc)
+    except Exception as exc:         # a bug: the trial fails with its traceback, the study goes on
+        out["error"] = f"{type(exc).__name__}: {exc}"
+        out["traceback"] = traceback.format_exc()
+    out["wall_s"] = time.perf_counter() - t0
+    return out
