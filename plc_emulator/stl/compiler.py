@@ -39,6 +39,14 @@ class _Name:
 
 
 class _Gen:
+    """The statements of every STEP. The spellings below are what a generated function calls;
+    plc_emulator.stl.numba_codegen writes the same statements with its own (its helpers' names)."""
+
+    SWAP = "_swap"              # a word's bytes swapped
+    SIGNED = "_s16"             # a word read as signed 16-bit (CompileOptions.signed_compare)
+    NOW = "ctx.now_s"           # the scan's time [s]
+    STOPPED = "-_inf"           # the end time of a stopped timer
+
     def __init__(self, programs: list[ast.Program], functions: dict, options: CompileOptions):
         self.programs = {p.number: p for p in programs}
         self.functions = functions
@@ -47,6 +55,14 @@ class _Gen:
         self.tmp = 0
 
     # expressions --------------------------------------------------------------------------
+    def bit(self, op) -> str:
+        """A bit operand (a word's bit, a timer running, a program active) as an expression."""
+        return _bit(op)
+
+    def div(self, a: str, b: str) -> str:
+        """16-bit division, 0xFFFF (counted) for division by zero."""
+        return f"_div({a}, {b})"
+
     def word(self, node) -> str:
         if isinstance(node, ast.Ref):
             op = node.operand
@@ -55,15 +71,15 @@ class _Gen:
             if op.area == "V":
                 return str(op.index)
             if op.is_bit:
-                return f"(1 if {_bit(op)} else 0)"
+                return f"(1 if {self.bit(op)} else 0)"
             return f"{op.area}[{op.index}]"
         if isinstance(node, ast.Swap):
-            return f"_swap({self.word(node.value)})"
+            return f"{self.SWAP}({self.word(node.value)})"
         a, b = self.word(node.left), self.word(node.right)
         return {
             "AND": f"({a} & {b})", "OR": f"({a} | {b})", "EXOR": f"({a} ^ {b})",
             "+": f"(({a} + {b}) & 65535)", "-": f"(({a} - {b}) & 65535)",
-            "*": f"(({a} * {b}) & 65535)", "/": f"_div({a}, {b})",
+            "*": f"(({a} * {b}) & 65535)", "/": self.div(a, b),
         }[node.op]
 
     def load(self, node, target: str, ind: str) -> None:
@@ -76,7 +92,7 @@ class _Gen:
         self.lines.append(f"{ind}{target} = {self.word(node)}")
         for op in reversed(chain):
             if isinstance(op, ast.Swap):
-                self.lines.append(f"{ind}{target} = _swap({target})")
+                self.lines.append(f"{ind}{target} = {self.SWAP}({target})")
                 continue
             right = op.right
             if isinstance(right, ast.Ref):
@@ -92,7 +108,7 @@ class _Gen:
         if isinstance(node, ast.Nop):
             return "True"
         if isinstance(node, ast.Bit):
-            return _bit(node.operand)
+            return self.bit(node.operand)
         if isinstance(node, ast.Not):
             k = 0
             while isinstance(node, ast.Not):   # N N ... N x: only the parity matters
@@ -105,42 +121,56 @@ class _Gen:
             return "(" + " or ".join(self.cond(t) for t in node.terms) + ")"
         a, b = self.word(node.left), self.word(node.right)
         if self.options.signed_compare:
-            a, b = f"_s16({a})", f"_s16({b})"
+            a, b = f"{self.SIGNED}({a})", f"{self.SIGNED}({b})"
         return f"({a} {_CMP_PY[node.op]} {b})"
 
     # actions ------------------------------------------------------------------------------
+    def set_bit(self, act: ast.SetBit, ind: str) -> None:
+        """SET / RESET of a word's bit."""
+        op = act.operand
+        if act.value:
+            self.lines.append(f"{ind}{op.area}[{op.index}] |= {1 << op.bit}")
+        else:
+            self.lines.append(f"{ind}{op.area}[{op.index}] &= {0xFFFF ^ (1 << op.bit)}")
+
+    def set_timer(self, act: ast.SetTimer, ind: str) -> None:
+        """SET Tn [WITH t] (start, with a preselect or TPn's) / RESET Tn (stop)."""
+        out = self.lines
+        if not act.start:
+            out.append(f"{ind}TEND[{act.index}] = {self.STOPPED}")
+        elif act.preselect_s is None:
+            out.append(f"{ind}TEND[{act.index}] = {self.NOW} + TP[{act.index}] / 100.0")
+        else:
+            out.append(f"{ind}TP[{act.index}] = {round(act.preselect_s * 100) & 0xFFFF}")
+            out.append(f"{ind}TEND[{act.index}] = {self.NOW} + {act.preselect_s!r}")
+
+    def load_to(self, act: ast.Load, ind: str) -> None:
+        """LOAD expr TO dest [TO dest ...]: the accumulator into words, or its truth into bits."""
+        out = self.lines
+        self.load(act.expr, "acc", ind)
+        for d in act.dests:
+            if d.is_bit:
+                out.append(f"{ind}if acc: {d.area}[{d.index}] |= {1 << d.bit}")
+                out.append(f"{ind}else: {d.area}[{d.index}] &= {0xFFFF ^ (1 << d.bit)}")
+            else:
+                out.append(f"{ind}{d.area}[{d.index}] = acc")
+
     def actions(self, acts, prog: ast.Program, labels: dict, ind: str) -> None:
         out = self.lines
         for act in acts:
             if isinstance(act, ast.NopAction):
                 out.append(ind + "pass")
             elif isinstance(act, ast.SetBit):
-                op = act.operand
-                if act.value:
-                    out.append(f"{ind}{op.area}[{op.index}] |= {1 << op.bit}")
-                else:
-                    out.append(f"{ind}{op.area}[{op.index}] &= {0xFFFF ^ (1 << op.bit)}")
+                self.set_bit(act, ind)
             elif isinstance(act, ast.SetTimer):
-                if not act.start:
-                    out.append(f"{ind}TEND[{act.index}] = -_inf")
-                elif act.preselect_s is None:
-                    out.append(f"{ind}TEND[{act.index}] = ctx.now_s + TP[{act.index}] / 100.0")
-                else:
-                    out.append(f"{ind}TP[{act.index}] = {round(act.preselect_s * 100) & 0xFFFF}")
-                    out.append(f"{ind}TEND[{act.index}] = ctx.now_s + {act.preselect_s!r}")
+                self.set_timer(act, ind)
             elif isinstance(act, ast.SetProgram):
                 if act.index not in self.programs:
                     p = act.pos
                     raise StlError(f"P{act.index} is not defined in this program file", p.file, p.line, p.col)
                 out.append(f"{ind}ctx.{'start' if act.start else 'stop'}_program({act.index})")
             elif isinstance(act, ast.Load):
-                self.load(act.expr, "acc", ind)
-                for d in act.dests:
-                    if d.is_bit:
-                        out.append(f"{ind}if acc: {d.area}[{d.index}] |= {1 << d.bit}")
-                        out.append(f"{ind}else: {d.area}[{d.index}] &= {0xFFFF ^ (1 << d.bit)}")
-                    else:
-                        out.append(f"{ind}{d.area}[{d.index}] = acc")
+                self.load_to(act, ind)
             elif isinstance(act, ast.Jump):
                 if act.target not in labels:
                     raise StlError(f"JMP TO {cut(act.target)}: no such step in P{prog.number}",

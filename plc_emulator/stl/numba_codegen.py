@@ -18,7 +18,7 @@ A construct this generator does not know, or a function module with no compiled 
 from __future__ import annotations
 
 from . import ast
-from .compiler import _CMP_PY, CompileOptions, _Gen, _Name
+from .compiler import _CMP_PY, CompileOptions, _Gen
 
 #: CFM numbers with a compiled twin: number -> the name of the function in compiled_functions
 COMPILED_CFM = {2: "cfm2_receive"}
@@ -47,75 +47,35 @@ def _bit(op) -> str:
 
 
 class _NumbaGen(_Gen):
-    """The statements of :class:`~.compiler._Gen` in numba's subset of Python."""
+    """The statements of :class:`~.compiler._Gen` in numba's subset of Python: the same statements
+    with this module's helpers (the hooks of ``_Gen``), and a NotCompilable for anything else."""
+
+    SWAP = "swap16"
+    SIGNED = "signed16"
+    NOW = "now_s"
+    STOPPED = "-np.inf"
 
     def __init__(self, programs, options: CompileOptions, set_restarts_active: bool):
         super().__init__(programs, {}, options)
         self.restart = set_restarts_active
 
-    def word(self, node) -> str:
-        if isinstance(node, ast.Ref):
-            op = node.operand
-            if isinstance(op, _Name):
-                return op.name
-            if op.area == "V":
-                return str(op.index)
-            if op.is_bit:
-                return f"(1 if {_bit(op)} else 0)"
-            return f"{op.area}[{op.index}]"
-        if isinstance(node, ast.Swap):
-            return f"swap16({self.word(node.value)})"
-        if not isinstance(node, ast.BinOp) or node.op not in ("AND", "OR", "EXOR", "+", "-", "*", "/"):
-            raise NotCompilable(f"word expression {type(node).__name__} {getattr(node, 'op', '')}")
-        a, b = self.word(node.left), self.word(node.right)
-        return {
-            "AND": f"({a} & {b})", "OR": f"({a} | {b})", "EXOR": f"({a} ^ {b})",
-            "+": f"(({a} + {b}) & 65535)", "-": f"(({a} - {b}) & 65535)",
-            "*": f"(({a} * {b}) & 65535)", "/": f"div16({a}, {b}, FAULTS)",
-        }[node.op]
+    def bit(self, op) -> str:
+        return _bit(op)
 
-    def load(self, node, target: str, ind: str) -> None:
-        """:meth:`~.compiler._Gen.load`: the accumulator chain left to right, one statement each."""
-        chain = []
-        while isinstance(node, (ast.BinOp, ast.Swap)):
-            chain.append(node)
-            node = node.left if isinstance(node, ast.BinOp) else node.value
-        self.lines.append(f"{ind}{target} = {self.word(node)}")
-        for op in reversed(chain):
-            if isinstance(op, ast.Swap):
-                self.lines.append(f"{ind}{target} = swap16({target})")
-                continue
-            right = op.right
-            if isinstance(right, ast.Ref):
-                r = self.word(right)
-            else:
-                self.tmp += 1
-                r = f"t{self.tmp}"
-                self.load(right, r, ind)
-            step = self.word(ast.BinOp(op.op, ast.Ref(_Name(target)), ast.Ref(_Name(r))))
-            self.lines.append(f"{ind}{target} = {step}")
+    def div(self, a: str, b: str) -> str:
+        return f"div16({a}, {b}, FAULTS)"
+
+    def word(self, node) -> str:
+        if isinstance(node, ast.BinOp) and node.op not in ("AND", "OR", "EXOR", "+", "-", "*", "/") or \
+                not isinstance(node, (ast.Ref, ast.Swap, ast.BinOp)):
+            raise NotCompilable(f"word expression {type(node).__name__} {getattr(node, 'op', '')}")
+        return super().word(node)
 
     def cond(self, node) -> str:
-        if isinstance(node, ast.Nop):
-            return "True"
-        if isinstance(node, ast.Bit):
-            return _bit(node.operand)
-        if isinstance(node, ast.Not):
-            k = 0
-            while isinstance(node, ast.Not):
-                node, k = node.term, k + 1
-            inner = self.cond(node)
-            return f"(not {inner})" if k % 2 else inner
-        if isinstance(node, ast.All):
-            return "(" + " and ".join(self.cond(t) for t in node.terms) + ")"
-        if isinstance(node, ast.Any):
-            return "(" + " or ".join(self.cond(t) for t in node.terms) + ")"
-        if not isinstance(node, ast.Compare) or node.op not in _CMP_PY:
+        if not isinstance(node, (ast.Nop, ast.Bit, ast.Not, ast.All, ast.Any)) and \
+                (not isinstance(node, ast.Compare) or node.op not in _CMP_PY):
             raise NotCompilable(f"condition {type(node).__name__}")
-        a, b = self.word(node.left), self.word(node.right)
-        if self.options.signed_compare:
-            a, b = f"signed16({a})", f"signed16({b})"
-        return f"({a} {_CMP_PY[node.op]} {b})"
+        return super().cond(node)
 
     def actions(self, acts, prog: ast.Program, labels: dict, ind: str) -> None:
         out = self.lines
@@ -126,18 +86,9 @@ class _NumbaGen(_Gen):
                 op = act.operand
                 if op.bit is None or op.area not in ("I", "O", "F", "R", "FU", "TP"):
                     raise NotCompilable(f"SET/RESET of {op.text or op.area}")
-                if act.value:
-                    out.append(f"{ind}{op.area}[{op.index}] |= {1 << op.bit}")
-                else:
-                    out.append(f"{ind}{op.area}[{op.index}] &= {0xFFFF ^ (1 << op.bit)}")
+                self.set_bit(act, ind)
             elif isinstance(act, ast.SetTimer):
-                if not act.start:
-                    out.append(f"{ind}TEND[{act.index}] = -np.inf")
-                elif act.preselect_s is None:
-                    out.append(f"{ind}TEND[{act.index}] = now_s + TP[{act.index}] / 100.0")
-                else:
-                    out.append(f"{ind}TP[{act.index}] = {round(act.preselect_s * 100) & 0xFFFF}")
-                    out.append(f"{ind}TEND[{act.index}] = now_s + {act.preselect_s!r}")
+                self.set_timer(act, ind)
             elif isinstance(act, ast.SetProgram):
                 n = act.index
                 if act.start:   # Cpu.start_program
@@ -149,15 +100,10 @@ class _NumbaGen(_Gen):
                     out.append(f"{ind}ACTIVE[{n}] = False")
                     out.append(f"{ind}STEP[{n}] = 0")
             elif isinstance(act, ast.Load):
-                self.load(act.expr, "acc", ind)
-                for d in act.dests:
-                    if d.is_bit:
-                        if d.bit is None:
-                            raise NotCompilable(f"LOAD ... TO {d.text or d.area}")
-                        out.append(f"{ind}if acc: {d.area}[{d.index}] |= {1 << d.bit}")
-                        out.append(f"{ind}else: {d.area}[{d.index}] &= {0xFFFF ^ (1 << d.bit)}")
-                    else:
-                        out.append(f"{ind}{d.area}[{d.index}] = acc")
+                bad = next((d for d in act.dests if d.is_bit and d.bit is None), None)
+                if bad is not None:
+                    raise NotCompilable(f"LOAD ... TO {bad.text or bad.area}")
+                self.load_to(act, ind)
             elif isinstance(act, ast.Jump):
                 out.append(f"{ind}STEP[{prog.number}] = {labels[act.target]}")
                 out.append(f"{ind}break")      # leaves the step's one-pass loop
