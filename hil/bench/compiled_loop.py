@@ -43,13 +43,13 @@ REC_AREAS = {"R": 0, "O": 1, "F": 2, "I": 3}
 
 LOOP_SOURCE = '''
 from hil.axis.cmax_compiled import K_FAULT, K_IN, bus_cycle
-from hil.axis.integrator import advance
+from hil.axis.integrator import advance, advance_platform
 from plc_emulator.compiled_functions import rx_push
 
 
 @njit(cache=True)
 def run_scans(k0, k1, t_s, scan_s, I, O, F, R, FU, TP, TEND, STEP, ACTIVE, FAULTS, RX, DG, DGLEN,
-              push_lo, push_hi, P, S, C, B, BP, K, KF, slots, n_cycles, n_sub, dt_sub,
+              push_lo, push_hi, P, S, C, B, BP, CP, use_cp, K, KF, slots, n_cycles, n_sub, dt_sub,
               record, rec_t, rec_S, rec_C, rec_B, rec_words, rec_status, rec_fault, rec_steps, rec_active,
               rec_area, rec_index, progs):
     """Scans k0..k1-1: arrivals, program, bus exchange, control and physics, one record row each."""
@@ -62,7 +62,10 @@ def run_scans(k0, k1, t_s, scan_s, I, O, F, R, FU, TP, TEND, STEP, ACTIVE, FAULT
             bus_cycle(O[w], O[w + 1], O[w + 2], O[w + 3], P[i], C[i], K[i], KF[i], t_s)
             for j in range(4):
                 I[w + j] = K[i, K_IN + j]
-        advance(P, S, C, B, BP, n_cycles, n_sub, dt_sub)
+        if use_cp:      # the platform controller (--control platform), as VirtualRig.step_scan
+            advance_platform(P, S, C, B, BP, CP, n_cycles, n_sub, dt_sub)
+        else:
+            advance(P, S, C, B, BP, n_cycles, n_sub, dt_sub)
         t_s += scan_s
         if record:
             rec_t[k] = t_s
@@ -100,8 +103,6 @@ _MODULES: dict[str, object] = {}
 
 def unsupported_reason(rig) -> str | None:
     """Why ``rig`` cannot run on the compiled loop (None: it can)."""
-    if rig.CP is not None:
-        return "the platform controller (--control platform) runs only on the interpreted loop"
     st = rig.station
     if type(st) is not Station or type(st.udp) is not UdpReceive or type(st.receiver) is not QueueReceiver:
         return "the compiled loop needs the lock-step station (CFM 2 on an in-memory queue)"
@@ -187,6 +188,8 @@ class CompiledRig:
         self.mod = load_module(rig)
         self.slots = np.array([Station.slot_word(k) for k in (1, 2, 3)], dtype=np.int64)
         self.progs = np.array(sorted(rig.station.cpu.steps), dtype=np.int64)
+        # the platform controller's design vector (a stand-in of the same type when the CMAX law runs)
+        self.CP = rig.CP if rig.CP is not None else np.zeros(1)
         self.datagrams: list[bytes] = []
         self.scans = 0
 
@@ -263,7 +266,8 @@ class CompiledRig:
         self.t_s = m.run_scans(
             k0, k1, self.t_s, rig.scan_s, A["I"], A["O"], A["F"], A["R"], A["FU"], A["TP"], self.TEND, self.STEP,
             self.ACTIVE, self.FAULTS, self.RX, self.DG, self.DGLEN, push_lo, push_hi, rig.P, rig.S, rig.C, rig.B,
-            rig.BP, self.K, self.KF, self.slots, rig.cycles_per_scan, rig.substeps, rig.dt_sub, tape is not None,
+            rig.BP, self.CP, rig.CP is not None, self.K, self.KF, self.slots, rig.cycles_per_scan, rig.substeps,
+            rig.dt_sub, tape is not None,
             rec.t, rec.S, rec.C, rec.B, rec.words, rec.status, rec.fault, rec.steps, rec.active, rec.area, rec.index,
             self.progs)
         self.scans += k1 - k0

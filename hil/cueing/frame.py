@@ -1,6 +1,7 @@
 """The X-Sim USO frame (REFERENCE section 4) from fixtures/protocol/uso_frame.yaml: encode and decode."""
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -52,6 +53,10 @@ class FrameLayout:
                 self._chunks.append(f)
                 off += 2
         self.size = off
+        # the whole datagram as one struct: literals as byte strings, fields as 16-bit integers
+        self._struct = struct.Struct(("<" if byte_order == "little" else ">") + "".join(
+            f"{len(c)}s" if isinstance(c, bytes) else ("h" if c.signed else "H") for c in self._chunks))
+        self._ranges = [None if isinstance(c, bytes) else self.field_range(c.name) for c in self._chunks]
 
     def field_range(self, name: str) -> tuple[int, int]:
         """Inclusive integer range of a field."""
@@ -59,21 +64,20 @@ class FrameLayout:
 
     def encode(self, values: dict) -> bytes:
         """Encode integer field values (every field required, in range) into datagram bytes."""
-        out = bytearray()
-        for c in self._chunks:
-            if isinstance(c, bytes):
-                out += c
+        args = []
+        for c, rng in zip(self._chunks, self._ranges):
+            if rng is None:
+                args.append(c)
                 continue
             v = values[c.name]
-            if isinstance(v, float) or not isinstance(v, int):
-                if not float(v).is_integer():
+            if type(v) is not int:        # a float, a numpy integer or a bool: its integer value
+                if not isinstance(v, int) and not float(v).is_integer():
                     raise ValueError(f"field {c.name!r}: not an integer: {v!r}")
                 v = int(v)
-            lo, hi = self.field_range(c.name)
-            if not lo <= v <= hi:
-                raise ValueError(f"field {c.name!r}: {v} outside {lo}..{hi}")
-            out += v.to_bytes(2, self.byte_order, signed=c.signed)
-        return bytes(out)
+            if not rng[0] <= v <= rng[1]:
+                raise ValueError(f"field {c.name!r}: {v} outside {rng[0]}..{rng[1]}")
+            args.append(v)
+        return self._struct.pack(*args)
 
     def encode_strokes(self, strokes, pose_words=(0, 0, 0)) -> bytes:
         """The datagram for three strokes [mm] and pose words (roll mrad, pitch mrad, heave mm), as

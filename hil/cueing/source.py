@@ -4,6 +4,8 @@ The lock-step bench and the real-time sender both iterate `iter_frames` / `Frame
 """
 from __future__ import annotations
 
+import math
+
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -75,7 +77,7 @@ class FrameSource:
 
     def encode(self, strokes, pose_words=(0, 0, 0)) -> bytes:
         """Datagram for strokes (3 ints) and pose words (roll mrad, pitch mrad, heave mm), range-guarded."""
-        s = [int(min(STROKE_MAX, max(STROKE_MIN, v))) if np.isfinite(v) else ZERO_POINT_MM for v in strokes]
+        s = [int(min(STROKE_MAX, max(STROKE_MIN, v))) if math.isfinite(v) else ZERO_POINT_MM for v in strokes]
         return self.layout.encode_strokes(s, pose_words)
 
     def _ramp_frames(self, start, end, t0: float, phase: str) -> Iterator[Frame]:

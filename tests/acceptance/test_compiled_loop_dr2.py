@@ -22,15 +22,17 @@ def loop_default():
     select_loop("compiled")
 
 
-@pytest.mark.parametrize("platform,faults", [
-    ("2dof", RunFaults()),
-    ("3dof", RunFaults(WireFaults(loss=0.02, reorder=0.02, seed=11), supply_drop_at_s=150.0)),
+@pytest.mark.parametrize("platform,faults,control", [
+    ("2dof", RunFaults(), "cmax"),
+    ("3dof", RunFaults(WireFaults(loss=0.02, reorder=0.02, seed=11), supply_drop_at_s=150.0), "cmax"),
+    ("3dof", RunFaults(), "platform"),
 ])
-def test_dr2_lap_compiled_is_the_interpreted_lap_bit_for_bit(dr2_npz, loop_default, platform, faults):
+def test_dr2_lap_compiled_is_the_interpreted_lap_bit_for_bit(dr2_npz, loop_default, platform, faults, control):
     runs = {}
     for loop in ("compiled", "interpreted"):
         loop_default(loop)
-        runs[loop] = run_lap(str(dr2_npz), None, platform, DEFAULT_RIG, faults=faults, progress=False)
+        runs[loop] = run_lap(str(dr2_npz), "3dof" if control == "platform" else None, platform, DEFAULT_RIG,
+                             faults=faults, progress=False, control=control)
         assert runs[loop][0].metadata["loop"] == loop
     (a, ra), (b, rb) = runs["compiled"], runs["interpreted"]
     assert a.recording.channels == b.recording.channels and len(a.recording) == len(b.recording) > 90_000

@@ -46,7 +46,7 @@ def _state(run, rig) -> dict:
             "counts": run.counts}
 
 
-def _both(platform: str, faults: RunFaults, duration_s: float, program=None, **kw):
+def _both(platform: str, faults: RunFaults, duration_s: float, program=None, cueing=None, **kw):
     """The same lap on both loops: ((run, result, rig state) compiled, (...) interpreted)."""
     out = []
     for loop in ("compiled", "interpreted"):
@@ -58,7 +58,7 @@ def _both(platform: str, faults: RunFaults, duration_s: float, program=None, **k
             return rig
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(VirtualRig, "from_files", capture)
-            run, result = run_lap("synthetic", None, platform, DEFAULT_RIG, program=program, faults=faults,
+            run, result = run_lap("synthetic", cueing, platform, DEFAULT_RIG, program=program, faults=faults,
                                   duration_s=duration_s, progress=False, **kw)
         assert run.metadata["loop"] == loop, run.metadata.get("loop_fallback")
         out.append((run, result, _state(run, rigs[0])))
@@ -105,11 +105,17 @@ def test_failsafe_program_with_restore_and_acks_is_bit_for_bit(repo):
     assert np.nanmax(a[0].recording["plc.safe_status"]) > 0
 
 
-def test_platform_control_falls_back_with_a_reason():
-    rig = VirtualRig.from_files("fixtures/plc/three_axis.awl", DEFAULT_RIG, control="platform")
-    loop, why = choose_loop(rig, "compiled")
-    assert loop == "interpreted" and "platform controller" in why
-    assert choose_loop(VirtualRig.from_files("fixtures/plc/three_axis.awl"), "compiled") == ("compiled", None)
+def test_platform_control_with_the_failsafe_program_and_faults_is_bit_for_bit(repo):
+    # the platform controller (advance_platform) in the compiled loop, through a trip, a refused
+    # and a taken acknowledgement
+    faults = RunFaults(WireFaults(loss=0.05, jitter_s=0.003, seed=4), encoder_fault_at_s=4.0, encoder_axis=2,
+                       ack_at_s=(7.0,))
+    a, b = _both("3dof", faults, 10.0, program=repo / "fixtures/plc/three_axis_failsafe.awl", cueing="3dof",
+                 control="platform")
+    _assert_same(a, b)
+    assert a[0].metadata["control"] == "platform" and np.nanmax(a[0].recording["plc.safe_status"]) > 0
+    assert choose_loop(VirtualRig.from_files("fixtures/plc/three_axis.awl", DEFAULT_RIG, control="platform"),
+                       "compiled") == ("compiled", None)
 
 
 def test_a_tape_field_the_compiled_loop_does_not_record_falls_back():
