@@ -58,7 +58,8 @@ class Cell:
 def cells(capacity: bool = False) -> list[Cell]:
     """The matrix: roll inertia 4..40 kg m^2 (empty 8 and driver 14.5 inside), the legs' moving
     mass (rig.yaml ``moving_mass``) -40 %..+100 %, body mass -40 %/+10 %, friction and dead volume
-    +-30 %, supply 3.0..3.5 bar, 5 % frame loss with 3 ms jitter. ``capacity`` adds body mass x1.25:
+    +-30 %, supply 3.25 and 3.5 bar (3.0, the nominal, is the nominal cell), 5 % frame loss with 3 ms
+    jitter. ``capacity`` adds body mass x1.25:
     the low rear leg of a 10 mm roll then needs 851 N to hold still, of its 842 N push range (90 % at
     3 bar), and
     the +-10 mm roll steps cannot be made: a limit of the actuators, not of the control."""
@@ -68,7 +69,7 @@ def cells(capacity: bool = False) -> list[Cell]:
     out += [Cell(f"body mass x{f:g}", mass_factor=f) for f in (0.6, 1.1)]
     out += [Cell(f"friction x{f:g}", axis_factors={k: f for k in FRICTION_KEYS}) for f in (0.7, 1.3)]
     out += [Cell(f"dead volume x{f:g}", axis_factors={"dead_volume": f}) for f in (0.7, 1.3)]
-    out += [Cell(f"supply {b:g} bar", axis_values={"supply_pressure": b * 1e5}) for b in (3.0, 3.25, 3.5)]
+    out += [Cell(f"supply {b:g} bar", axis_values={"supply_pressure": b * 1e5}) for b in (3.25, 3.5)]
     out += [Cell("5 % frame loss, 3 ms jitter", wire=WireFaults(loss=0.05, jitter_s=0.003, seed=9))]
     if capacity:
         out.append(Cell("body mass x1.25", mass_factor=1.25))

@@ -67,3 +67,52 @@ def test_tuning_from_a_poor_start_improves_and_hil_lap_reproduces_the_score(tmp_
 def test_tuning_on_the_recorded_lap(tmp_path, dr2_npz):
     spec, out, s = _tune(tmp_path, "[{lap: dr2, duration: 40}]", "[{lap: synthetic, duration: 30}]", 16)
     _check(tmp_path, spec, out, s, margin=0.0)     # DR2 is hard to cue on 2 DOF: better, by little
+
+
+def test_a_killed_tuner_started_again_keeps_its_trials_and_completes_the_budget(tmp_path):
+    # a real SIGKILL of the driver while trials run; the second start reruns nothing that finished
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import optuna
+    from hil.tuning.driver import storage_url
+    f = tmp_path / "tune.yaml"
+    f.write_text(f"cueing: {POOR}\nplatform: 2dof\ntraining: [{{lap: synthetic, duration: 20}}]\n"
+                 f"validation: [manoeuvre:bumps]\nparameters: {{scale_fx: null, scale_fz: null, tilt_omega_n: null}}\n"
+                 f"trials: 24\nbatch: 2\nseed: 5\nstartup_trials: 4\n")
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "hil.cli", "tune", str(f), "--out", str(out), "--workers", "1"]
+    env = {**os.environ, "CI": "1"}
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+    def finished():
+        try:
+            study = optuna.load_study(study_name=None, storage=storage_url(out))
+        except Exception:     # not created yet, or being written
+            return []
+        return [t for t in study.get_trials(deepcopy=False) if t.state.is_finished()]
+    first = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    t0 = time.monotonic()
+    while len(finished()) < 6 and first.poll() is None and time.monotonic() - t0 < 240:
+        time.sleep(0.2)
+    assert first.poll() is None, "the tuner finished before it could be killed"
+    first.send_signal(signal.SIGKILL)
+    first.wait(30)
+    before = {t.number: (t.params, t.values, t.datetime_complete) for t in finished()
+              if t.state == optuna.trial.TrialState.COMPLETE}
+    assert 6 <= len(before) < 24
+    second = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert second.returncode == 0, second.stderr[-2000:]
+    study = optuna.load_study(study_name=None, storage=storage_url(out))
+    trials = study.get_trials(deepcopy=False)
+    counted = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE
+               or (t.state == optuna.trial.TrialState.FAIL and not t.user_attrs.get("interrupted"))]
+    assert len(counted) == 24                                        # the budget, no more
+    assert not [t for t in trials if t.state == optuna.trial.TrialState.RUNNING]
+    for n, (params, values, done_at) in before.items():             # finished trials were not redone
+        t = trials[n]
+        assert (t.params, t.values, t.datetime_complete) == (params, values, done_at)
+    assert json.loads((out / "summary.json").read_text())["chosen"] is not None
