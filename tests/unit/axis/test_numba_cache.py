@@ -1,0 +1,29 @@
+"""numba's cache is cleared when any source of the compiled axis code changes, not only the file
+of the function (hil.axis.numba_cache)."""
+from __future__ import annotations
+
+from hil.axis import numba_cache
+
+
+def test_an_edit_in_any_source_clears_the_cache_once(tmp_path):
+    src = tmp_path / "pkg"
+    src.mkdir()
+    (src / "a.py").write_text("x = 1\n")
+    (tmp_path / "body.py").write_text("y = 2\n")
+    cache = src / "__pycache__"
+    sources = (src, tmp_path / "body.py")
+    assert numba_cache.refresh(cache, sources) == 0              # first stamp: nothing cached yet
+    (cache / "a.f-1.py311.nbi").write_text("index")
+    (cache / "a.f-1.py311.1.nbc").write_text("code")
+    (cache / "a.cpython-311.pyc").write_text("bytecode")
+    assert numba_cache.refresh(cache, sources) == 0              # unchanged: the cache stays
+    (tmp_path / "body.py").write_text("y = 3\n")                 # a file the compiled code takes in
+    assert numba_cache.refresh(cache, sources) == 2
+    assert sorted(p.name for p in cache.iterdir()) == ["a.cpython-311.pyc", numba_cache.STAMP]
+    assert numba_cache.refresh(cache, sources) == 0
+
+
+def test_the_package_stamp_is_current_after_import():
+    import hil.axis  # noqa: F401  (the import refreshed it)
+    stamp = numba_cache.PACKAGE / "__pycache__" / numba_cache.STAMP
+    assert stamp.read_text().strip() == numba_cache.digest()
