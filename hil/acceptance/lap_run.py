@@ -68,7 +68,7 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
     result = lap_measurements(run, f"live lap {what}, control {rig.control}",
                               fault_findings(run, faults, as_built=not failsafe))
     if failsafe:
-        safe_state_measurements(result, run, faults)
+        safe_state_measurements(result, run, faults, rig.cfg.axes[0]["supply_min"] / 1e5)
     if platform == "3dof":
         roll_measurements(result, run, rig.platform.platform_joints_m)
     if platform == "3dof" and "rear.antiphase_unstable" in {m.name for m in result.measurements}:

@@ -48,8 +48,22 @@ def _cleared(word: np.ndarray) -> np.ndarray:
     return np.flatnonzero((word[1:] == 0) & (word[:-1] != 0)) + 1
 
 
-def safe_state_measurements(res: TestResult, run: BenchRun, faults: RunFaults) -> None:
-    """Add the fail-safe measurements and findings of one run to ``res``."""
+def expected_trips(faults: RunFaults, supply_min_bar: float) -> list[tuple[str, float]]:
+    """The injected faults the program must trip on, (what, lap time [s]): an encoder fault, a
+    supply drop below the CMAX's minimum, a sender stall at least as long as the watchdog."""
+    out = []
+    if faults.stall_at_s is not None and faults.stall_ms / 1e3 >= S.WATCHDOG_S:
+        out.append(("sender stall", faults.stall_at_s))
+    if faults.supply_drop_at_s is not None and faults.supply_bar < supply_min_bar:
+        out.append(("supply drop", faults.supply_drop_at_s))
+    if faults.encoder_fault_at_s is not None:
+        out.append(("encoder fault", faults.encoder_fault_at_s))
+    return sorted(out, key=lambda x: x[1])
+
+
+def safe_state_measurements(res: TestResult, run: BenchRun, faults: RunFaults, supply_min_bar: float = 3.0) -> None:
+    """Add the fail-safe measurements and findings of one run to ``res`` (``supply_min_bar``: the
+    CMAX's minimum supply, PNU 1141, below which a drop must trip)."""
     rec, lap0 = run.recording, run.lap_start_s
     t, word = rec.t, rec["plc.safe_status"]
     lap_t = t - lap0
@@ -58,12 +72,16 @@ def safe_state_measurements(res: TestResult, run: BenchRun, faults: RunFaults) -
     findings = res.metadata.setdefault("findings", [])
     res.add(Measurement("safe.trips", float(len(trips)), "1", source=SRC_REACH, informational=True))
     res.add(Measurement("safe.acks_refused", float(len(refused)), "1", source=SRC_HOLD, informational=True))
-    injected = [at for at in (faults.stall_at_s, faults.supply_drop_at_s, faults.encoder_fault_at_s) if at is not None]
-    took = []                   # fault -> the first "reached" after it; never reached: NaN, a FAIL
-    for at in injected:
-        after = reached[lap_t[reached] >= at]
+    expected = expected_trips(faults, supply_min_bar)
+    took = []       # fault -> "reached" after a trip that began within the limit; none: NaN, a FAIL
+    for what, at in expected:
+        trip = trips[(lap_t[trips] >= at) & (lap_t[trips] <= at + REACH_LIMIT_S)]
+        after = reached[lap_t[reached] >= lap_t[trip[0]]] if len(trip) else reached[:0]
         took.append(float(lap_t[after[0]] - at) if len(after) else float("nan"))
-    if injected:
+        if not len(after):
+            findings.append(f"fail-safe program: the {what} at {at:g} s did not end in the safe state "
+                            f"({'no trip' if not len(trip) else 'tripped, never reached'} within {REACH_LIMIT_S:g} s).")
+    if expected:
         worst = float(np.max(took))          # NaN if any was never reached
         res.add(Measurement("safe.reached_after_fault_s", worst, "s", None, REACH_LIMIT_S, SRC_REACH))
     axes = run.driven_axes
@@ -104,7 +122,7 @@ def _trip_sentence(rec, run: BenchRun, i: int, word, reached, resumed, refused, 
             else f"safe state NOT reached by the end ({where})")
     n_ref = int(np.count_nonzero((refused > i) & (refused <= stop)))
     if n_ref:
-        out += f"; {n_ref} acknowledgement(s) refused while a fault persisted"
+        out += f"; {n_ref} acknowledgement(s) refused (a fault persisted or an axis had lost its reference)"
     out += (f"; acknowledgement taken at {lap_t[end[0]]:.2f} s with no fault left: START again, setpoints "
             "from frames again" if len(end) else "; held there to the end (no acknowledgement taken)")
     return out + "."

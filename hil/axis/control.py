@@ -94,6 +94,7 @@ def reset_nominal(c, x):
     c[C_VN] = 0.0
     c[C_AN] = 0.0
     c[C_TARGET] = x
+    c[C_TSTILL] = 0.0   # a new rest: not standing still yet (the platform law's hold keeps state in C_Y1/C_Y2)
 
 
 @njit(cache=True, fastmath=True)

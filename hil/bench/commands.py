@@ -53,6 +53,8 @@ def add_fault_options(p: argparse.ArgumentParser, wire: bool = True, sender: boo
                    help="axis whose encoder fails (default 1)")
     g.add_argument("--supply-restore-at", type=float, default=None, metavar="S",
                    help="the supply comes back to the rig YAML's pressure at S s (after --supply-drop-at)")
+    g.add_argument("--encoder-restore-at", type=float, default=None, metavar="S",
+                   help="the encoder's signal comes back at S s (after --encoder-fault-at)")
     if sender:
         g.add_argument("--ack-at", type=float, action="append", default=None, metavar="S",
                        help="operator acknowledgement at S s: FW201 := 1, as an EasyIP write would (the fail-safe "
@@ -82,7 +84,8 @@ def faults_from(args):
     stall_at, stall_ms = getattr(args, "stall_at", None), getattr(args, "stall_ms", None)
     # an option that only tunes a fault is refused without that fault: it would be ignored silently
     for tuning, fault in (("stall_ms", "stall_at"), ("supply_bar", "supply_drop_at"),
-                          ("encoder_axis", "encoder_fault_at"), ("supply_restore_at", "supply_drop_at")):
+                          ("encoder_axis", "encoder_fault_at"), ("supply_restore_at", "supply_drop_at"),
+                          ("encoder_restore_at", "encoder_fault_at")):
         if getattr(args, tuning, None) is not None and getattr(args, fault, None) is None:
             raise InputError(f"--{tuning.replace('_', '-')} needs --{fault.replace('_', '-')}: without it no "
                              "fault is injected")
@@ -93,16 +96,21 @@ def faults_from(args):
         raise InputError(f"--supply-bar {args.supply_bar} must be within 0..10 bar")
     acks = tuple(getattr(args, "ack_at", None) or ())
     restore = getattr(args, "supply_restore_at", None)
+    enc_restore = getattr(args, "encoder_restore_at", None)
     for opt, at in (("--stall-at", stall_at), ("--supply-drop-at", args.supply_drop_at),
                     ("--encoder-fault-at", args.encoder_fault_at), ("--supply-restore-at", restore),
+                    ("--encoder-restore-at", enc_restore),
                     *(("--ack-at", t) for t in acks)):
         if at is not None and not (math.isfinite(at) and at >= 0):
             raise InputError(f"{opt} {at:g} must be a time >= 0 s")
     if restore is not None and restore <= args.supply_drop_at:
         raise InputError(f"--supply-restore-at {restore:g} must come after --supply-drop-at {args.supply_drop_at:g}")
+    if enc_restore is not None and enc_restore <= args.encoder_fault_at:
+        raise InputError(f"--encoder-restore-at {enc_restore:g} must come after --encoder-fault-at "
+                         f"{args.encoder_fault_at:g}")
     given = {k: v for k, v in (("supply_bar", args.supply_bar), ("encoder_axis", args.encoder_axis)) if v is not None}
     return RunFaults(wire, stall_at, stall_ms, args.supply_drop_at, encoder_fault_at_s=args.encoder_fault_at,
-                     supply_restore_at_s=restore, ack_at_s=acks, **given)
+                     supply_restore_at_s=restore, encoder_restore_at_s=enc_restore, ack_at_s=acks, **given)
 
 
 def check_report_dir(path) -> None:

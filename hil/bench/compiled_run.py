@@ -16,6 +16,7 @@ import numpy as np
 
 from hil.bench.compiled_loop import ArrayTape, CompiledRig
 from hil.bench.safe_state import STATUS_WORD
+from hil.stroke_window import STROKE_WINDOW_MM
 
 #: the fields of a tape row (hil.bench.lockstep._Tape.ROW_FIELDS, as _Lockstep.record fills them) by
 #: where they come from: the sender and the wire, operand words, the CMAX status words
@@ -119,7 +120,7 @@ def refusals(layout, field_names, datagrams: list[bytes]) -> np.ndarray:
         f = layout.fields.get(name)
         if f is not None:
             low = M[:, f.offset + 1] if layout.byte_order == "big" else M[:, f.offset]
-            out[rows, i] = valid & ~((low >= 10) & (low <= 130))
+            out[rows, i] = valid & ~((low >= STROKE_WINDOW_MM[0]) & (low <= STROKE_WINDOW_MM[1]))
     return out
 
 

@@ -24,6 +24,7 @@ from hil.bench.compiled_run import scan_compiled
 from hil.bench.loop_select import choose_loop
 from hil.bench.recorder import Recorder, bench_channels
 from hil.bench.safe_state import ACK_WORD, STATUS_WORD
+from hil.stroke_window import STROKE_WINDOW_MM
 from hil.rig.virtual_rig import VirtualRig
 from hil.bench.wire import Wire, WireFaults
 from hil.frame_period import FRAME_PERIOD_S
@@ -45,6 +46,7 @@ class RunFaults:
     encoder_fault_at_s: float | None = None
     encoder_axis: int = 1
     supply_restore_at_s: float | None = None   # the supply comes back to the rig's nominal
+    encoder_restore_at_s: float | None = None  # the encoder's signal comes back
     #: operator acknowledgements: at each time FW201 (hil.bench.safe_state.ACK_WORD) is set to 1, as
     #: an EasyIP write would; only a program that reads it (three_axis_failsafe.awl) reacts
     ack_at_s: tuple[float, ...] = ()
@@ -52,7 +54,7 @@ class RunFaults:
     def rig_events(self) -> dict:
         """The rig-side events still to come, as {name: time_s}; consumed by :func:`apply_rig_faults`."""
         events = {"supply": self.supply_drop_at_s, "encoder": self.encoder_fault_at_s,
-                  "supply_restore": self.supply_restore_at_s}
+                  "supply_restore": self.supply_restore_at_s, "encoder_restore": self.encoder_restore_at_s}
         events.update({f"ack{i}": t for i, t in enumerate(self.ack_at_s)})
         return events
 
@@ -71,6 +73,8 @@ class RunFaults:
             out["encoder_fault"] = f"axis {self.encoder_axis} at {self.encoder_fault_at_s:g} s"
         if self.supply_restore_at_s is not None:
             out["supply_restore"] = f"at {self.supply_restore_at_s:g} s"
+        if self.encoder_restore_at_s is not None:
+            out["encoder_restore"] = f"at {self.encoder_restore_at_s:g} s"
         if self.ack_at_s:
             out["ack"] = ", ".join(f"{t:g} s" for t in self.ack_at_s)
         return out
@@ -81,6 +85,7 @@ class RunFaults:
         for opt, at in (("--stall-at", self.stall_at_s), ("--supply-drop-at", self.supply_drop_at_s),
                         ("--encoder-fault-at", self.encoder_fault_at_s),
                         ("--supply-restore-at", self.supply_restore_at_s),
+                        ("--encoder-restore-at", self.encoder_restore_at_s),
                         *(("--ack-at", t) for t in self.ack_at_s)):
             if at is not None and not 0.0 <= at < length_s:
                 raise InputError(f"{opt} {at:g}: the run lasts {length_s:.1f} s, so the fault would not "
@@ -97,9 +102,12 @@ def apply_rig_faults(rig: VirtualRig, faults: RunFaults, events: dict, t_s: floa
             if name == "supply":
                 rig.set_supply_pressure(faults.supply_bar)
             elif name == "supply_restore":   # the rig's own supply (rig.yaml), as built
-                rig.P[:, L.P_PS] = rig.P[:, L.P_PATM] + [a["supply_pressure"] for a in rig.cfg.axes]
+                for k, a in enumerate(rig.cfg.axes, start=1):
+                    rig.set_supply_pressure(a["supply_pressure"] / 1e5, axis=k)
             elif name.startswith("ack"):
                 rig.station.memory.areas["F"][ACK_WORD] = 1
+            elif name == "encoder_restore":
+                rig.inject_encoder_fault(faults.encoder_axis, active=False)
             else:
                 rig.inject_encoder_fault(faults.encoder_axis)
             events[name] = None
@@ -350,8 +358,9 @@ class _Lockstep:
             vals = self.layout.decode(data)
         except ValueError:
             return
+        lo, hi = STROKE_WINDOW_MM
         for i, name in enumerate(self.field_names):
-            if name in vals and not 10 <= vals[name] & 0xFF <= 130:
+            if name in vals and not lo <= vals[name] & 0xFF <= hi:
                 self.refused[i] += 1
                 self.n_refused += 1
 

@@ -3,7 +3,7 @@ bits of the status, and the sentence a status word reads as.
 
 fixtures/plc/three_axis_failsafe.awl documents the behaviour; this module is the one place the
 bench names the words, for the lock-step run (which reads and writes the operand image) and for
-EasyIP (`hil plc-status`, which reads and writes the same words over the network).
+EasyIP (`hil safe-status`, which reads and writes the same words over the network).
 """
 from __future__ import annotations
 
@@ -18,6 +18,8 @@ ACTIVE, REACHED, RESUMING, REFUSED = 8, 9, 10, 11
 STATE_BITS = {ACTIVE: "safe state active", REACHED: "safe state reached", RESUMING: "acknowledged, resuming",
               REFUSED: "acknowledgement refused (a fault persists)"}
 
+#: the program's frame watchdog: no new datagram for this long trips it [s] (timer T60)
+WATCHDOG_S = 0.3
 #: the program's level stroke with no faulted axis (the 70 mm zero point) and its speed (30 % of the CMAX's 0.2 m/s)
 SAFE_STROKE_MM = 70.0
 SAFE_SPEED_PCT = 30

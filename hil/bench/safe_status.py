@@ -30,6 +30,8 @@ def acknowledge(client, wait_s: float) -> tuple[bool, str]:
     before, _ = _read(client)
     if not S.bit(before, S.ACTIVE):
         return False, f"nothing to acknowledge: {S.describe(before)}"
+    if not S.bit(before, S.REACHED):
+        return False, f"not acknowledged: the safe state is not reached yet; {S.describe(before)}"
     client.write(TYPE_FLAG, S.ACK_WORD, [1])
     end = time.monotonic() + wait_s
     while True:
@@ -39,7 +41,9 @@ def acknowledge(client, wait_s: float) -> tuple[bool, str]:
         if ack == 0 and S.bit(status, S.REFUSED) and not S.bit(status, S.RESUMING):
             return False, f"acknowledgement refused: {S.describe(status)}"
         if time.monotonic() > end:
-            why = "not taken yet (the safe state is not reached)" if ack else "no answer from the program"
+            if ack:      # withdrawn: an acknowledgement must never be left to resume motion later
+                client.write(TYPE_FLAG, S.ACK_WORD, [0])
+            why = "not taken, withdrawn" if ack else "no answer from the program"
             return False, f"after {wait_s:g} s: {why}; {S.describe(status)}"
         time.sleep(POLL_S)
 

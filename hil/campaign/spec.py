@@ -18,6 +18,7 @@ from pathlib import Path
 
 from plc_emulator.input_error import InputError
 from plc_emulator.yaml_file import MAX_BYTES, integer_in, read_yaml, real, shown, shown_key, unknown_keys
+import hil_fixtures
 
 KINDS = ("lap", "step", "fidelity")
 #: the command each kind runs
@@ -383,7 +384,10 @@ def _lap_matrix(r: _Reader, doc: dict):
     rig_text, rig_path = _rig(r, doc)
     program = None
     if doc.get("program") is not None:
-        program = (r.string("program", doc["program"]), str(r.file("program", doc["program"])))
+        text = r.string("program", doc["program"])   # a file, or a shipped program by name (--program)
+        shipped = hil_fixtures.program(text)
+        program = (text, str(shipped.resolve() if shipped.is_absolute() and shipped.is_file()
+                             else r.file("program", text)))
     axes = [("lap", laps), ("platform", platforms), ("cueing", cueing), ("load", _loads(r, doc, rig_path, "driver")),
             ("control", _controllers(r, doc)), ("faults", _faults(r, doc)), ("repeat", _repeats(r, doc, True))]
 

@@ -176,3 +176,42 @@ def test_dr2_lap_each_fault_ends_in_the_safe_state(faults, dr2_npz, report_dir):
 def test_only_the_failsafe_program_is_judged_as_one():
     assert reports_safe_state(FAILSAFE)
     assert not reports_safe_state(hil_fixtures.THREE_AXIS) and not reports_safe_state(hil_fixtures.APPENDIX_C)
+
+
+def test_an_axis_that_lost_its_reference_is_not_resumed_even_when_its_encoder_is_back(report_dir):
+    # homing again from the level stroke under frames that go on would be a 100 mm step: refused
+    run, result = _lap(RunFaults(encoder_fault_at_s=5.0, encoder_axis=2, encoder_restore_at_s=7.0, ack_at_s=(9.0,)))
+    word = _word(run)
+    _check_safe_state_measurements(result)
+    assert run.recording["a2.fault_code"][-1] == 0                     # the fault itself is gone
+    assert S.bit(word[-1], S.ACTIVE) and S.bit(word[-1], S.REFUSED)    # still refused: no reference
+    assert _following(run, 1, 9.5, 20.0) < 0.2
+
+
+def test_a_stall_shorter_than_the_watchdog_does_not_trip(report_dir):
+    run, result = _lap(RunFaults(stall_at_s=5.0, stall_ms=100.0))
+    lt, word = _lap_t(run), _word(run)
+    assert not np.any(word[(lt > 5.0) & (lt < 20.0)])                  # no trip until the frames end
+    assert "safe.reached_after_fault_s" not in {m.name for m in result.measurements}
+    assert result.outcome == "PASS"
+
+
+def test_the_level_stroke_is_the_same_with_signed_comparisons(monkeypatch):
+    # CompileOptions.signed_compare (README, Reconstructions): the level must not read a position
+    # above 327.67 mm... nor a word with bit 15 clear as negative
+    from plc_emulator.cpu import CpuOptions
+    from plc_emulator.station import Station
+    from plc_emulator.stl.compiler import CompileOptions
+    signed = CpuOptions(compile=CompileOptions(signed_compare=True))
+    original = Station.from_file.__func__
+
+    def with_signed(cls, program, *a, **k):
+        return original(cls, program, *a, **{**k, "options": signed})
+    monkeypatch.setattr(Station, "from_file", classmethod(with_signed))
+    run, _ = _lap(RunFaults(encoder_fault_at_s=5.0, encoder_axis=2))
+    rec, word = run.recording, _word(run)
+    trip = _first(word >> S.ACTIVE & 1)
+    stuck = rec["a2.actual_mm"][trip]
+    assert stuck > 20.0
+    level = rec["a1.setpoint_word"][trip + 1] / 100
+    assert abs(level - stuck) < 0.05, (level, stuck)

@@ -24,3 +24,8 @@ def test_the_program_uses_the_words_and_bits_the_bench_names():
     for n in (*S.FAULT_BITS, *S.STATE_BITS):
         assert f"F{S.STATUS_WORD}.{n}" in text, n
     assert f"V{int(S.SAFE_STROKE_MM * 100)}" in text
+
+
+def test_the_watchdog_the_bench_expects_is_the_program_s():
+    text = hil_fixtures.THREE_AXIS_FAILSAFE.read_text()
+    assert f"SET          T60         \" FRAME WATCHDOG\n       WITH         {S.WATCHDOG_S:g}s" in text

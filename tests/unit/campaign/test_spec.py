@@ -136,3 +136,14 @@ def test_the_missing_shared_lap_is_refused_up_front(tmp_path, monkeypatch):
         load_campaign(_write(tmp_path, "laps: [dr2]\n"))
     c = load_campaign(_write(tmp_path, "laps: [default]\n"))       # 'default' is what it names here: synthetic
     assert c.cells[0].params["lap"] == "synthetic"
+
+
+def test_a_shipped_program_by_name_and_a_missing_one(tmp_path):
+    f = tmp_path / "c.yaml"
+    f.write_text("laps: [synthetic]\nplatforms: [3dof]\nprogram: three_axis_failsafe\n")
+    task = load_campaign(f).cells[0].task()
+    i = task["argv"].index("--program")
+    assert task["argv"][i + 1] == str(hil_fixtures.THREE_AXIS_FAILSAFE.resolve())
+    f.write_text("laps: [synthetic]\nprogram: nosuch.awl\n")
+    with pytest.raises(CampaignError, match="program.*no such file"):
+        load_campaign(f)
