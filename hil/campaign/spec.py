@@ -16,7 +16,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from plc_emulator.input_error import InputError
+from plc_emulator.input_error import FileKeyError, InputError
 from plc_emulator.yaml_file import MAX_BYTES, integer_in, read_yaml, real, shown, shown_key, unknown_keys
 import hil_fixtures
 
@@ -48,18 +48,12 @@ MAX_CELLS = 10_000
 _NAME = re.compile(r"^[A-Za-z0-9_.+-]{1,40}$")
 
 
-class CampaignError(InputError):
+class CampaignError(FileKeyError):
     """A campaign-file problem; the message is one line naming the file and the key."""
-
-    def __init__(self, path, key: str, message: str):
-        super().__init__(f"{path}: key {key!r}: {message}")
 
 
 class CampaignFileError(CampaignError):
     """A campaign file that cannot be read as YAML; the message is complete (file, line:column)."""
-
-    def __init__(self, message: str):
-        InputError.__init__(self, message)
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Error types of the cueing sender: each names where the bad input is."""
 from __future__ import annotations
 
-from plc_emulator.input_error import InputError
+from plc_emulator.input_error import FileKeyError, InputError
 
 
 class CueingError(InputError):
@@ -20,19 +20,13 @@ class TelemetryError(CueingError):
         super().__init__(f"{where}: {message}")
 
 
-class ConfigError(CueingError):
+class ConfigError(CueingError, FileKeyError):
     """Bad cueing configuration; the message names file and key and the allowed range."""
-
-    def __init__(self, path, key: str, message: str):
-        super().__init__(f"{path}: key {key!r}: {message}")
 
 
 class ConfigFileError(ConfigError):
     """A cueing or frame-layout file that cannot be read as YAML (too large, not UTF-8, a syntax
     error, an alias); the message is complete and names the file and line:column."""
-
-    def __init__(self, message: str):
-        CueingError.__init__(self, message)
 
 
 class KinematicsError(CueingError):

@@ -12,7 +12,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from plc_emulator.input_error import InputError
+from plc_emulator.input_error import FileKeyError, InputError
 from plc_emulator.yaml_file import read_yaml, shown, shown_key, unknown_keys
 
 from hil.campaign.spec import LAP_NAMES, _Reader
@@ -34,18 +34,12 @@ DEFAULT_SEED = 1
 DEFAULT_STARTUP = 8
 
 
-class TuneError(InputError):
+class TuneError(FileKeyError):
     """A tuning-file problem; the message is one line naming the file and the key."""
-
-    def __init__(self, path, key: str, message: str):
-        super().__init__(f"{path}: key {key!r}: {message}")
 
 
 class TuneFileError(TuneError):
     """A tuning file that cannot be read as YAML; the message is complete (file, line:column)."""
-
-    def __init__(self, message: str):
-        InputError.__init__(self, message)
 
 
 class _TuneReader(_Reader):
