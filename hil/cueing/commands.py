@@ -108,8 +108,9 @@ def register(subparsers) -> None:
                                   "Exit: 0 sent, 1 interrupted, 2 bad input."))
     p.add_argument("lap", metavar="LAP", help=LAP_HELP)
     p.add_argument("--to", required=True, metavar="HOST[:PORT]", help="PLC address (port default 1024)")
-    p.add_argument("--cueing", default="appendix-d", choices=("appendix-d", "3dof", "2dof", "mpc", "mpc-2dof"),
-                   help="cueing mode (default appendix-d)")
+    p.add_argument("--cueing", default="appendix-d", metavar="MODE",
+                   help="cueing mode: appendix-d (default), 3dof, 2dof, mpc, mpc-2dof, or a mode YAML (e.g. the "
+                   "tuned.yaml of `hil tune`); 6dof drives six legs and cannot be sent")
     p.add_argument("--allow-motion", action="store_true", help="allow a non-loopback target (a real rig)")
     p.set_defaults(func=cmd_send)
     p = subparsers.add_parser("cue", help="offline cueing of a lap into a CSV (one row per 10 ms)",

@@ -99,3 +99,31 @@ def test_hil_version_is_the_package_version(capsys):
         main(["--version"])
     assert exc.value.code == 0
     assert capsys.readouterr().out.strip() == f"hil {metadata.version('motion-hil-bench')}"
+
+
+def test_send_takes_a_mode_yaml_and_refuses_what_cannot_be_sent(tmp_path, capsys):
+    import socket
+
+    import hil_fixtures
+    from hil.cueing.source import FrameSource
+    assert main(["send", "synthetic", "--to", "127.0.0.1:9", "--cueing", "6dof"]) == 2
+    assert "cannot be sent" in capsys.readouterr().err
+    assert main(["send", "synthetic", "--to", "127.0.0.1:9", "--cueing", "nosuch"]) == 2
+    assert "unknown cueing mode 'nosuch'" in capsys.readouterr().err
+    # a YAML (as `hil tune` writes) is a mode hil send streams: the frames are that mode's
+    lap = tmp_path / "short.csv"
+    lap.write_text("t_s,fx_mps2,fy_mps2,fz_mps2,roll_rad,pitch_rad,yaw_rad\n"
+                   + "".join(f"{0.01 * k:.2f},{1.5 if k > 10 else 0.0},0,-9.81,0,0,0\n" for k in range(60)))
+    tuned = hil_fixtures.path("cueing", "2dof-tuned.yaml")
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx:
+        rx.bind(("127.0.0.1", 0))
+        rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        rx.settimeout(0.5)
+        assert main(["send", str(lap), "--to", f"127.0.0.1:{rx.getsockname()[1]}", "--cueing", str(tuned)]) == 0
+        got = []
+        while True:
+            try:
+                got.append(rx.recv(64))
+            except TimeoutError:
+                break
+    assert got == [f.frame_bytes for f in FrameSource(str(lap), str(tuned))]
