@@ -103,3 +103,24 @@ def test_a_dir_of_another_search_is_refused(tmp_path):
     with pytest.raises(TuneRunError, match="another start configuration, parameter box or laps"):
         run_tune(load_tune(p), out, workers=1, stream=io.StringIO(), evaluate=fake_evaluate)
 
+
+
+def test_an_existing_cluster_is_used_as_it_is_and_gives_the_same_study(tmp_path):
+    import logging
+
+    from distributed import Client, LocalCluster
+    spec = _spec(tmp_path, 7)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster:
+        with pytest.raises(TuneRunError, match="--workers sizes the embedded cluster"):
+            run_tune(spec, tmp_path / "x", scheduler=cluster.scheduler_address, workers=2, stream=io.StringIO())
+        before = set(cluster.scheduler_info["workers"])
+        res = run_tune(spec, tmp_path / "ext", scheduler=cluster.scheduler_address, stream=io.StringIO(),
+                       evaluate=fake_evaluate)
+        assert res.ran == 7 and res.workers == 2
+        assert set(cluster.scheduler_info["workers"]) == before          # not scaled, not restarted
+        with Client(cluster) as client:                                   # and still serving
+            assert client.submit(sum, [1, 2]).result() == 3
+    local = run_tune(spec, tmp_path / "emb", workers=1, stream=io.StringIO(), evaluate=fake_evaluate)
+    assert local.ran == 7
+    assert _trials(spec, tmp_path / "ext") == _trials(spec, tmp_path / "emb")
