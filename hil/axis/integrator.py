@@ -115,7 +115,7 @@ def advance(P, S, C, B, BP, n_cycles, n_sub, dt_sub):
             physics_substep(P, S, B, BP, dt_sub)
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)   # no fastmath: see hil.axis.platform_control
 def advance_platform(P, S, C, B, BP, CP, n_cycles, n_sub, dt_sub):
     """As :func:`advance`, with the platform controller (design vector CP) driving every axis in
     position control; an axis that is off or homing, or clamped, runs the CMAX's own law.

@@ -37,6 +37,11 @@ coordinates (heave, roll, pitch) drives the three legs. Per cycle:
 The parameter vector CP (layout CP_* below) is built once by hil.axis.platform_design from the rig
 config and the chosen load case. The FHPP state machine (cmax.py) is untouched: it sets modes,
 targets and faults as for the CMAX; homing and a switched-off axis run the CMAX's own law.
+
+Compiled without ``fastmath`` (as is ``integrator.advance_platform``): with it, the law compiled
+into the compiled loop's ``run_scans`` gave other last bits than the same law called from the
+interpreted loop, in some process histories (tests/unit/bench/test_compiled_loop.py); IEEE
+arithmetic keeps the two loops bit for bit the same.
 """
 from __future__ import annotations
 
@@ -87,14 +92,14 @@ N_CP = CP_AXIS + 3 * N_AX
 G_MIN = 1.0
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def reference_range(cp, i, x):
     """x [m] held within the reference range of axis i (inside the software end positions)."""
     a = CP_AXIS + i * N_AX
     return min(max(x, cp[a + AX_LO]), cp[a + AX_HI])
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def reference_step(c, cp, i, dt):
     """Advance axis i's reference filter one cycle on the profile position C_XP (held inside the
     software end positions by the margin); write C_XN/C_VN/C_AN, C_RJ."""
@@ -110,7 +115,7 @@ def reference_step(c, cp, i, dt):
     c[C_XN], c[C_VN], c[C_AN] = x1, v1, a1
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def reference_tilt_limit(C, cp):
     """Keep the reference pose one the legs can hold (all three driven): if holding the platform
     still at the reference would ask a leg for more than its force range (less the Coulomb
@@ -140,7 +145,7 @@ def reference_tilt_limit(C, cp):
             C[i, col] = level + beta * (C[i, col] - level)
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def reference_clamp(c, cp, i):
     """Hold axis i's final reference inside its range: an overshoot of the filter or the tracker
     at a stop on an end position is cut there, at rest."""
@@ -150,7 +155,7 @@ def reference_clamp(c, cp, i):
         c[C_XN], c[C_VN], c[C_AN], c[C_RJ] = xc, 0.0, 0.0, 0.0
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def reference_rest(c, x):
     """Put the reference filter at rest at x [m] (an axis the platform law does not drive)."""
     c[C_RX] = x
@@ -159,7 +164,7 @@ def reference_rest(c, x):
     c[C_RJ] = 0.0
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def supervise(p, c, cp, i, dt):
     """MC (C_REACHED) and the position-control timeout, as the CMAX judges them (control.control_cycle),
     once the reference has come to rest on the target held inside the end positions; then the hold
@@ -194,7 +199,7 @@ def supervise(p, c, cp, i, dt):
         c[C_TSTILL] += dt
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def position_cycle(p, s, c, cp, i, dt):
     """The per-axis part for an axis in position control: encoder, observer, profile, reference filter."""
     observe(p, s, c, dt)
@@ -209,7 +214,7 @@ def position_cycle(p, s, c, cp, i, dt):
     reference_step(c, cp, i, dt)
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def fhan(x1, x2, r, h):
     """Han's discrete time-optimal control: acceleration (bound r) bringing (x1, x2) to rest at 0, step h."""
     d = r * h
@@ -225,7 +230,7 @@ def fhan(x1, x2, r, h):
     return -r * a / d
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def static_force(C, cp, i, col):
     """Pneumatic force [N] leg i needs to hold the platform still at the leg positions C[:, col] [m]."""
     a = CP_AXIS + i * N_AX
@@ -235,7 +240,7 @@ def static_force(C, cp, i, col):
     return f
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def leg_room(C, cp, i):
     """Force [N] leg i has left for accelerating the platform, the worse of reference and target pose."""
     fc = cp[CP_AXIS + i * N_AX + AX_FC]
@@ -246,7 +251,7 @@ def leg_room(C, cp, i):
     return room
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def mode_tracker(C, cp, dt, engaged):
     """Hold each platform mode's reference within its acceleration limit (all three legs driven).
 
@@ -300,7 +305,7 @@ def mode_tracker(C, cp, dt, engaged):
             C[i, C_RJ] += jij * dj
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def valve_command(cp, i, s, x_m, v, fdot):
     """Valve command [-1, 1] giving the pneumatic force rate fdot [N/s] to leg i (model inverse)."""
     a = CP_AXIS + i * N_AX
@@ -328,7 +333,7 @@ def valve_command(cp, i, s, x_m, v, fdot):
     return sign * (db + opening * (1.0 - db))
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def platform_law(S, C, cp, mask, dt, w):
     """Leg force demands and valve commands (S_CMD, C_U) for the legs in ``mask``; ``w`` is work space (>= 36)."""
     xr, vr, ar, jr = w[0:3], w[3:6], w[6:9], w[9:12]
