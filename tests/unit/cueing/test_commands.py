@@ -66,28 +66,12 @@ def test_fidelity_report(tmp_path):
 
 
 def test_send_streams_a_short_lap_over_loopback(tmp_path, capsys):
-    import socket
-
     from hil.cueing.frame import load_layout
     lap = tmp_path / "short.csv"
     rows = ["t_s,fx_mps2,fy_mps2,fz_mps2,roll_rad,pitch_rad,yaw_rad"]
     rows += [f"{0.01 * k:.2f},{2.0 if k > 20 else 0.0},0.5,-9.81,0.02,0.01,0" for k in range(100)]
     lap.write_text("\n".join(rows) + "\n")
-    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    rx.bind(("127.0.0.1", 0))
-    rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
-    rx.settimeout(0.5)
-    port = rx.getsockname()[1]
-    try:
-        assert main(["send", str(lap), "--to", f"127.0.0.1:{port}", "--cueing", "3dof"]) == 0
-        got = []
-        while True:
-            try:
-                got.append(rx.recv(64))
-            except TimeoutError:
-                break
-    finally:
-        rx.close()
+    got = _send_and_receive(lap, "3dof")
     layout = load_layout()
     strokes = [tuple(layout.decode(g)[f"stroke{i}_mm"] for i in (1, 2, 3)) for g in got]
     assert len(strokes) > 100 and strokes[0] == (70, 70, 70) and strokes[-1] == (70, 70, 70)
@@ -102,8 +86,6 @@ def test_hil_version_is_the_package_version(capsys):
 
 
 def test_send_takes_a_mode_yaml_and_refuses_what_cannot_be_sent(tmp_path, capsys):
-    import socket
-
     import hil_fixtures
     from hil.cueing.source import FrameSource
     assert main(["send", "synthetic", "--to", "127.0.0.1:9", "--cueing", "6dof"]) == 2
@@ -115,15 +97,21 @@ def test_send_takes_a_mode_yaml_and_refuses_what_cannot_be_sent(tmp_path, capsys
     lap.write_text("t_s,fx_mps2,fy_mps2,fz_mps2,roll_rad,pitch_rad,yaw_rad\n"
                    + "".join(f"{0.01 * k:.2f},{1.5 if k > 10 else 0.0},0,-9.81,0,0,0\n" for k in range(60)))
     tuned = hil_fixtures.path("cueing", "2dof-tuned.yaml")
+    got = _send_and_receive(lap, str(tuned))
+    assert got == [f.frame_bytes for f in FrameSource(str(lap), str(tuned))]
+
+
+def _send_and_receive(lap, cueing: str) -> list[bytes]:
+    """`hil send LAP --cueing CUEING` to a socket on loopback; the datagrams it received, in order."""
+    import socket
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx:
         rx.bind(("127.0.0.1", 0))
         rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         rx.settimeout(0.5)
-        assert main(["send", str(lap), "--to", f"127.0.0.1:{rx.getsockname()[1]}", "--cueing", str(tuned)]) == 0
+        assert main(["send", str(lap), "--to", f"127.0.0.1:{rx.getsockname()[1]}", "--cueing", cueing]) == 0
         got = []
         while True:
             try:
                 got.append(rx.recv(64))
             except TimeoutError:
-                break
-    assert got == [f.frame_bytes for f in FrameSource(str(lap), str(tuned))]
+                return got
