@@ -158,6 +158,12 @@ def _client(scheduler: str | None, workers: int | None, allowed_failures: int | 
         cluster.close()
 
 
+def check_cluster_options(scheduler: str | None, workers: int | None, error=CampaignRunError) -> None:
+    """``error`` (a CampaignRunError) when both are given: --workers sizes only the embedded cluster."""
+    if scheduler and workers:
+        raise error("--workers sizes the embedded cluster: with --scheduler the cluster is used as it is")
+
+
 #: the cluster and the DIR lock as other drivers (hil.tuning) use them: the same code, not a copy
 dask_client = _client
 dir_lock = _lock
@@ -231,8 +237,7 @@ def run_campaign(campaign, out_dir: str | Path, scheduler: str | None = None, wo
     cluster (default: Dask's configuration, 3).
     """
     from hil.cli import _version
-    if scheduler and workers:
-        raise CampaignRunError("--workers sizes the embedded cluster: with --scheduler the cluster is used as it is")
+    check_cluster_options(scheduler, workers)
     stream = sys.stderr if stream is None else stream
     out = Path(out_dir)
     check_out_dir(out)

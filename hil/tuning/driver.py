@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from hil.campaign.driver import CampaignRunError, _line, check_out_dir, dask_client, dir_lock
+from hil.campaign.driver import CampaignRunError, _line, check_cluster_options, check_out_dir, dask_client, dir_lock
 from hil.cueing.cueing_tuner import params_of
 from hil.progress import ProgressBar
 from hil.tuning.front import chosen_trial
@@ -125,8 +125,7 @@ def task_of(spec, params: dict, laps, number=None) -> dict:
 def run_tune(spec, out_dir, scheduler: str | None = None, workers: int | None = None, *, stream=None,
              evaluate=evaluate_task, poll_s: float = 0.05) -> TuneSession:
     """Run ``spec``'s study in ``out_dir`` up to its budget; returns what this session did."""
-    if scheduler and workers:
-        raise TuneRunError("--workers sizes the embedded cluster: with --scheduler the cluster is used as it is")
+    check_cluster_options(scheduler, workers, TuneRunError)
     stream = sys.stderr if stream is None else stream
     out = Path(out_dir)
     check_out_dir(out)
