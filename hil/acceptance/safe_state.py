@@ -38,8 +38,13 @@ def reports_safe_state(program: str | Path) -> bool:
         return False
 
 
+def _bits(word: np.ndarray, n: int) -> np.ndarray:
+    """Bit n of each recorded status word."""
+    return (word.astype(np.int64) >> n & 1).astype(bool)
+
+
 def _rises(word: np.ndarray, n: int) -> np.ndarray:
-    b = (word.astype(np.int64) >> n & 1).astype(bool)
+    b = _bits(word, n)
     return np.flatnonzero(b[1:] & ~b[:-1]) + 1
 
 
@@ -85,7 +90,7 @@ def safe_state_measurements(res: TestResult, run: BenchRun, faults: RunFaults, s
         worst = float(np.max(took))          # NaN if any was never reached
         res.add(Measurement("safe.reached_after_fault_s", worst, "s", None, REACH_LIMIT_S, SRC_REACH))
     axes = run.driven_axes
-    active = (word.astype(np.int64) >> S.ACTIVE & 1).astype(bool)
+    active = _bits(word, S.ACTIVE)
     if active.any():
         lo = min(float(rec[f"a{k}.actual_mm"][active].min()) for k in axes)
         hi = max(float(rec[f"a{k}.actual_mm"][active].max()) for k in axes)
