@@ -1,8 +1,9 @@
 """Live-lap acceptance: the measurements of one lock-step lap run, with limits and their sources.
 
 Checks, per driven actuator: tracking of actual against the stroke the frame commanded (the
-plugin's nominal, seed 6.3: best constant lag, then RMS / p95 / max), reported first; tracking
-error against the CMAX's internal nominal profile (RMS, p95, max, judged); Table 5-1 on
+plugin's nominal, seed 6.3: best constant lag, then RMS / p95 / max; the lag and the p95 judged
+against ``TrackingLimits``), first; tracking error against the CMAX's internal nominal profile
+(RMS, p95, max; the p95 judged, a second figure); Table 5-1 on
 commanded and actual motion; software end positions never crossed and
 end stops never hit; faults. For the run: frames sent, received, lost and refused by the PLC
 window, and that the counts add up. For the rear pair, when both are driven: growth of the
@@ -11,6 +12,8 @@ the seed's 6.2 finding. The cueing's vestibular fidelity score (`fidelity_score`
 `hil tune` optimises, README "Tuning the cueing"), from the sensed channels the lap records.
 """
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -29,6 +32,25 @@ from hil.acceptance.antiphase import antiphase
 
 P95_LIMIT_MM = 2.0
 SRC_P95 = "README decision 'lap tracking': p95 |actual - CMAX nominal| under 2 mm"
+#: seed 6.3: the nominal is the value sent from the plugin, and the rig's response time was "almost
+#: perfect"; the limits on following the frame's stroke (issue 19: lag <= 0.15 s, p95 after it <= 2 mm)
+LAG_LIMIT_S = 0.15
+SRC_CMD = ("seed 6.3 (nominal = the value the plugin sent; 'almost perfect response time'); README decision "
+           "'lap tracking': lag behind the frame's stroke <= 0.15 s, p95 after it <= 2 mm")
+
+
+@dataclass(frozen=True)
+class TrackingLimits:
+    """What a lap's tracking is judged against; a user tightens them with `hil lap --lag-limit / --p95-limit`."""
+
+    lag_s: float = LAG_LIMIT_S
+    p95_mm: float = P95_LIMIT_MM
+
+    def source(self, what: str) -> str:
+        """The source of one limit: the README's, or the user's option when tightened or loosened."""
+        own = {"lag": (self.lag_s, LAG_LIMIT_S, "--lag-limit"), "p95": (self.p95_mm, P95_LIMIT_MM, "--p95-limit")}
+        value, default, option = own[what]
+        return SRC_CMD if value == default else f"hil lap {option} {value:g} (default {default:g}: {SRC_CMD})"
 SRC_OSC = "seed 6.2; README decision 'rear-pair instability' (unexplained antiphase error doubles, reaches 10 mm)"
 SRC_COUNTS = "README decision 'frame accounting': frames sent = received + lost + in flight"
 SRC_FROZEN = "README decision 'frozen platform': setpoints stop while frames keep arriving"
@@ -37,7 +59,6 @@ SRC_FAULT = "Festo CMAX manual: a fault (e.g. the 2000 ms position-control timeo
 STROKE_REF_M = 0.070      # the reference zero point (seed 6.2, Fig 6-14)
 #: the frame's stroke is the plugin's nominal (seed 6.3); lag searched up to 1 s
 CMD_MAX_LAG_S = 1.0
-LAG_GOAL_S = 0.15
 SMALL_ANGLE_RAD = 0.15
 #: the fidelity score (README "Tuning the cueing"): the sensed channels each platform can move,
 #: the weight of each channel, and the weights of its two terms (RMSE against a platform at rest,
@@ -55,14 +76,15 @@ def _rising(bits: np.ndarray) -> int:
     return int(np.count_nonzero(b[1:] & ~b[:-1]))
 
 
-def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] | None = None) -> TestResult:
+def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] | None = None,
+                     limits: TrackingLimits = TrackingLimits()) -> TestResult:
     """Measure a lap run; returns the verdict with every measurement and the run metadata."""
     res = TestResult(name, metadata=dict(run.metadata, counts=run.counts, findings=findings or []))
     sel = run.recording.t >= run.lap_start_s
     _frames(res, run)
     live_setpoints = _freeze(res, run, sel)
     for k in run.driven_axes:
-        _axis(res, run, k, sel, live_setpoints[k])
+        _axis(res, run, k, sel, live_setpoints[k], limits)
     _body(res, run.recording, sel)
     # the report's motion plots draw the same signal, window and smoothing the peaks were taken on
     res.metadata["motion"] = {"smooth_s": SMOOTH_S, "from_s": float(run.lap_start_s)}
@@ -181,7 +203,8 @@ def _freeze(res: TestResult, run: BenchRun, sel: np.ndarray) -> dict[int, np.nda
     return live_mask(run.recording, frozen, run.driven_axes)
 
 
-def _axis(res: TestResult, run: BenchRun, k: int, sel: np.ndarray, live_setpoints: np.ndarray) -> None:
+def _axis(res: TestResult, run: BenchRun, k: int, sel: np.ndarray, live_setpoints: np.ndarray,
+          limits: TrackingLimits) -> None:
     """One driven axis: refusals, tracking (commanded first, then CMAX nominal), Table 5-1, limits, faults."""
     rec, t, a, c = run.recording, run.recording.t, f"a{k}", run.counts
     refused = c["refused_by_window"][k - 1]
@@ -192,7 +215,7 @@ def _axis(res: TestResult, run: BenchRun, k: int, sel: np.ndarray, live_setpoint
     live = sel & ((spos >> (S_ACK - 8)) & 1).astype(bool) & live_setpoints
     res.measure(f"{a}.live_s", float(np.count_nonzero(live)) * run.metadata["scan_s"], "s", informational=True,
                 description="tracking figures below are over this much time: ACK set and setpoints live")
-    _tracking(res, a, t, rec[f"{a}.stroke_cmd_mm"], actual, rec[f"{a}.nominal_mm"], live)
+    _tracking(res, a, t, rec[f"{a}.stroke_cmd_mm"], actual, rec[f"{a}.nominal_mm"], live, limits)
     _motion(res, run, a, sel)
     res.add(Measurement(f"{a}.actual_min_mm", float(actual[sel].min()), "mm", SEED_LIMITS["stroke_mm"].low,
                         None, SEED_LIMITS["stroke_mm"].source))
@@ -205,21 +228,24 @@ def _axis(res: TestResult, run: BenchRun, k: int, sel: np.ndarray, live_setpoint
     res.measure(f"{a}.mode_switches", float(np.ptp(rec[f"{a}.switches"][sel])), "1", informational=True)
 
 
-def _tracking(res: TestResult, a: str, t, commanded, actual, nominal, live) -> None:
-    """Against the frame's stroke (best lag removed; seed 6.3's nominal), then the CMAX nominal (judged)."""
+def _tracking(res: TestResult, a: str, t, commanded, actual, nominal, live, limits: TrackingLimits) -> None:
+    """Against the frame's stroke (best lag removed; seed 6.3's nominal: judged), then the CMAX's own
+    nominal (the p95 judged too: a second figure)."""
     lag = lagged_tracking(t, commanded, actual, CMD_MAX_LAG_S, live)
-    res.measure(f"{a}.cmd_lag_s", lag.lag_s, "s", informational=True,
-                description=f"best constant lag of actual behind the frame's stroke (goal <= {LAG_GOAL_S} s)")
+    res.measure(f"{a}.cmd_lag_s", lag.lag_s, "s", None, limits.lag_s, limits.source("lag"),
+                description="best constant lag of actual behind the frame's stroke (tighten: --lag-limit)")
     res.measure(f"{a}.cmd_tracking_rms_mm", lag.rms, "mm", informational=True,
                 description="actual - commanded stroke after removing the lag")
-    res.measure(f"{a}.cmd_tracking_p95_mm", lag.p95_abs, "mm", informational=True,
-                description=f"after removing the lag (goal <= {P95_LIMIT_MM} mm)")
+    res.measure(f"{a}.cmd_tracking_p95_mm", lag.p95_abs, "mm", None, limits.p95_mm, limits.source("p95"),
+                description="actual - commanded stroke after removing the lag (tighten: --p95-limit)")
     res.measure(f"{a}.cmd_tracking_max_mm", lag.max_abs, "mm", informational=True)
     res.measure(f"{a}.cmd_tracking_p95_raw_mm", lag.p95_raw, "mm", informational=True,
                 description="actual - commanded stroke, no lag removed")
     tr = signals.tracking_error(actual, nominal, live)
     res.measure(f"{a}.tracking_rms_mm", tr.rms, "mm", informational=True)
-    res.measure(f"{a}.tracking_p95_mm", tr.p95_abs, "mm", None, P95_LIMIT_MM, SRC_P95)
+    res.measure(f"{a}.tracking_p95_mm", tr.p95_abs, "mm", None, limits.p95_mm,
+                SRC_P95 if limits.p95_mm == P95_LIMIT_MM else limits.source("p95"),
+                description="actual - the CMAX's internal nominal (its setpoint filter's output)")
     res.measure(f"{a}.tracking_max_mm", tr.max_abs, "mm", informational=True)
 
 

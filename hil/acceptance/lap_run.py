@@ -21,7 +21,7 @@ from hil.progress import ProgressBar
 from hil.rig.virtual_rig import VirtualRig
 from hil.acceptance.faults import fault_findings
 from hil.acceptance.lagged_tracking import lagged_tracking
-from hil.acceptance.lap import CMD_MAX_LAG_S, lap_measurements
+from hil.acceptance.lap import CMD_MAX_LAG_S, TrackingLimits, lap_measurements
 from hil.acceptance.safe_state import reports_safe_state, safe_state_measurements
 
 PROGRAMS = {"2dof": hil_fixtures.APPENDIX_C, "3dof": hil_fixtures.THREE_AXIS}
@@ -35,11 +35,12 @@ SRC_ROLL = "README decision 'roll achieved': stroke2 - stroke3 follows the comma
 
 def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None, faults=None,
             load: str = "driver", duration_s: float | None = None, progress: bool = True,
-            axis_overrides: dict | None = None, control=None):
+            axis_overrides: dict | None = None, control=None, limits: TrackingLimits = TrackingLimits()):
     """Run one lap on the virtual rig in lock-step and measure it; returns (BenchRun, TestResult).
 
     ``axis_overrides`` replaces SI axis values on all three axes (e.g. setpoint_filter_time);
-    ``control``: "cmax", "platform" (issue 9), a PlatformDesign, or None for rig.yaml's control.mode.
+    ``control``: "cmax", "platform" (issue 9), a PlatformDesign, or None for rig.yaml's control.mode;
+    ``limits``: what the tracking of the frame's stroke is judged against.
     """
     faults = faults or RunFaults()
     mode = cueing or DEFAULT_CUEING[platform]
@@ -62,12 +63,13 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
                            lap_signals=signals)
         bar.update(100)      # the run is complete, whatever the last periodic report said
     run.metadata.update(lap=str(lap), cueing=mode, platform=platform, program=str(program or PROGRAMS[platform]),
-                        load_case=rig.load.name, telemetry_counts=dict(stream.counts), control=rig.control)
+                        load_case=rig.load.name, telemetry_counts=dict(stream.counts), control=rig.control,
+                        cmax=rig.cfg.cmax_summary())
     if rig.design is not None:
         run.metadata["control_design"] = rig.design.summary()
     failsafe = reports_safe_state(program or PROGRAMS[platform])
     result = lap_measurements(run, f"live lap {what}, control {rig.control}",
-                              fault_findings(run, faults, as_built=not failsafe))
+                              fault_findings(run, faults, as_built=not failsafe), limits)
     if failsafe:
         safe_state_measurements(result, run, faults, rig.cfg.axes[0]["supply_min"] / 1e5)
     if platform == "3dof":

@@ -278,6 +278,7 @@ def run_step(axis: int | tuple[int, ...] = 1, s_from: int = 10, s_to: int = 70, 
     frames = step_frames(layout, s_from, s_to, settle_s, hold_s, axis)
     run = run_lockstep(rig, frames, faults, layout, settle_s=0.0)
     run.metadata["control"] = rig.control
+    run.metadata["cmax"] = rig.cfg.cmax_summary()
     t_step = run.lap_start_s + settle_s
     axes = _axes(axis)
     results = [step_measurements(run, k, s_from, s_to, t_step, rig.control) for k in axes]

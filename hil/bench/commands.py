@@ -68,6 +68,15 @@ def add_load_option(p: argparse.ArgumentParser, default: str) -> None:
                    f"tests; driver: with a driver, as in the 6.2/6.3 live tests; default {default})")
 
 
+def add_cmax_option(p: argparse.ArgumentParser) -> None:
+    """--cmax KEY=VALUE: what a user enters on the three CMAX (rig.yaml units); the CMAX recomputes its gains."""
+    p.add_argument("--cmax", action="append", default=None, metavar="KEY=VALUE",
+                   help="a CMAX entry for all three axes, in rig.yaml's units, e.g. load_mass=52 (kg), "
+                   "supply_parameter=4 (bar, PNU 1141), fitting_angle=90 (deg), gain_factor=150 or "
+                   "damping_factor=80 (%%, 100 = as computed); the CMAX computes its gains from them "
+                   "(hil/control/cmax_design.py). Repeat for several")
+
+
 def add_control_option(p: argparse.ArgumentParser) -> None:
     """--control cmax|platform: the axis control (issue 9); default: rig.yaml's control.mode."""
     p.add_argument("--control", default=None, choices=("cmax", "platform"),
@@ -167,6 +176,7 @@ def cmd_step_test(args) -> int:
     """Step-response acceptance of one axis (or of each in turn) through frames, the program and the axis."""
     from hil.acceptance.step import run_step
     from hil.bench.loop_select import select_loop
+    from hil.rig.config import cmax_entries
     select_loop(args.loop)
     lo, hi = STEP_WINDOW_MM
     for opt, v in (("--from", args.from_mm), ("--to", args.to_mm)):
@@ -182,7 +192,8 @@ def cmd_step_test(args) -> int:
     for k in axes:
         report = Path(args.report) / f"axis{k}" if len(axes) > 1 else args.report
         codes[k] = _acceptance(lambda k=k: run_step(k, args.from_mm, args.to_mm, args.rig, load=args.load,
-                                                    control=args.control, roll_limit_deg=args.roll_limit_deg),
+                                                    control=args.control, roll_limit_deg=args.roll_limit_deg,
+                                                    axis_overrides=cmax_entries(args.cmax)),
                                "step", report)
         if codes[k] == EXIT_BAD_INPUT:
             return EXIT_BAD_INPUT
@@ -196,9 +207,16 @@ def cmd_lap(args) -> int:
     """Live-lap acceptance on the virtual rig."""
     from hil.acceptance.lap_run import run_lap   # numba and the cueing load only when a command runs
     from hil.bench.loop_select import select_loop
+    from hil.acceptance.lap import TrackingLimits
+    from hil.rig.config import cmax_entries
     select_loop(args.loop)
+    for opt, v in (("--lag-limit", args.lag_limit), ("--p95-limit", args.p95_limit)):
+        if not (math.isfinite(v) and v > 0):
+            return _fail(f"{opt} {v:g}: a limit must be > 0")
+    limits = TrackingLimits(args.lag_limit, args.p95_limit)
     return _acceptance(lambda: run_lap(args.lap, args.cueing, args.platform, args.rig, args.program,
-                                       faults_from(args), args.load, args.duration, control=args.control),
+                                       faults_from(args), args.load, args.duration, control=args.control,
+                                       axis_overrides=cmax_entries(args.cmax), limits=limits),
                        "lap", args.report)
 
 
@@ -228,6 +246,7 @@ def register(sub) -> None:
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
     add_load_option(p, "empty")
     add_control_option(p)
+    add_cmax_option(p)
     p.add_argument("--roll-limit-deg", type=float, default=None, metavar="DEG",
                    help="largest body roll error allowed against the nominal pose [deg] (default 0.38: the roll "
                    "three legs each inside the 1 mm tolerance can give, 2 mm over the 0.30 m between the rear joints)")
@@ -257,9 +276,16 @@ def register(sub) -> None:
     p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
     add_load_option(p, "driver")
     add_control_option(p)
+    add_cmax_option(p)
     p.add_argument("--loop", default=None, choices=("compiled", "interpreted"), help="scan loop: compiled (default) "
                    "or the interpreted reference; what the compiled loop cannot run falls back, as report.json says")
     p.add_argument("--duration", type=duration_arg, default=None, help="use only the first S seconds of the lap")
+    p.add_argument("--lag-limit", type=float, default=0.15, metavar="S",
+                   help="largest lag of the actual stroke behind the frame's (the plugin's nominal, seed 6.3) "
+                   "[s] (default 0.15)")
+    p.add_argument("--p95-limit", type=float, default=2.0, metavar="MM",
+                   help="largest p95 of actual - frame's stroke after that lag, and of actual - the CMAX's own "
+                   "nominal [mm] (default 2)")
     p.add_argument("--report", default="build/hil/lap", help="report directory (default build/hil/lap)")
     add_fault_options(p)
     p.set_defaults(func=cmd_lap)

@@ -10,6 +10,7 @@ import numpy as np
 
 from plc_emulator.yaml_file import read_yaml, real, shown, shown_key, unknown_keys
 
+from hil.control.cmax_design import ENTRIES, GAINS, CmaxEntryError, designed_gains
 from hil.plant.platform_body import LoadCase, leg_jacobian, mass_matrix, static_leg_forces
 from plc_emulator.input_error import InputError
 
@@ -54,6 +55,9 @@ AXIS = {
     "setpoint_filter_time": ("s", 0.0, 5.0), "tracking_filter_time": ("s", 0.0, 5.0),
     "positioning_jobs": ("1", 0.0, 1.0), "deadband_compensation": ("%", 0.0, 20.0),
     "deadband_compensation_velocity": ("mm/s", 0.1, 1000.0),
+    # what a user enters on the CMAX besides load_mass and fitting_angle (hil.control.cmax_design)
+    "supply_parameter": ("bar", 3.0, 10.0), "gain_factor": ("%", 10.0, 1000.0),
+    "damping_factor": ("%", 10.0, 1000.0),
 }
 PLATFORM_SCALAR = {"neutral_height": ("m", 0.1, 5.0), "joint_stiffness": ("N/m", 1e4, 1e8),
                    "joint_damping": ("N*s/m", 0.0, 1e5), "hold_stroke_2dof": ("mm", 0.0, 250.0)}
@@ -99,11 +103,54 @@ class RigConfig:
                                  f"(have: {', '.join(sorted(self.load_cases))})")
         return self.load_cases[name]
 
+    def cmax_summary(self) -> list[dict[str, float]]:
+        """Per axis: the CMAX entries (rig.yaml units) and the gains it computed from them (report metadata)."""
+        out = []
+        for a in self.axes:
+            row = {k: round(a[k] / UNIT_TO_SI[CMAX_ENTRIES[k][0]], 6) for k in CMAX_ENTRIES}
+            row.update({k: round(a[DESIGNED + k], 6) for k in GAINS})
+            out.append(row)
+        return out
+
     def with_axis(self, **overrides_si: float) -> RigConfig:
         """A copy with SI values replaced on all three axes (e.g. dead_volume=...)."""
-        axes = [dict(a, **overrides_si) for a in self.axes]
+        axes = [designed(dict(a, **overrides_si), self.environment) for a in self.axes]
         return RigConfig(self.path, dict(self.clocks), dict(self.environment), axes,
                          dict(self.platform), dict(self.sources), dict(self.load_cases), dict(self.control))
+
+
+#: prefix of the gains the CMAX computed (hil.control.cmax_design) in an axis dict; the P row takes these
+DESIGNED = "designed_"
+
+
+def designed(a: dict[str, float], env: dict[str, float]) -> dict[str, float]:
+    """The axis dict ``a`` with the gains its CMAX computes from its entries (``designed_gain_position``
+    etc.) added; rig.yaml's own gains stay as they are, the values at Table 3-1's entries."""
+    return dict(a, **{DESIGNED + k: v for k, v in designed_gains(a, env).items()})
+
+
+#: the CMAX entries `--cmax` may set (hil.control.cmax_design.ENTRIES), in rig.yaml's units
+CMAX_ENTRIES = {k: AXIS[k] for k in ENTRIES}
+
+
+def cmax_entries(items: list[str] | None) -> dict[str, float]:
+    """SI axis values from ``KEY=VALUE`` items (`--cmax`), each a CMAX entry in rig.yaml's units;
+    InputError names the item, the entries there are and the range."""
+    out: dict[str, float] = {}
+    for item in items or ():
+        key, sep, text = str(item).partition("=")
+        key = key.strip()
+        if not sep or key not in CMAX_ENTRIES:
+            raise InputError(f"--cmax {shown(item)}: expected KEY=VALUE with KEY one of {', '.join(CMAX_ENTRIES)}")
+        unit, low, high = CMAX_ENTRIES[key]
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not low <= value <= high:
+            raise InputError(f"--cmax {shown(item)}: {key} must be a number in [{low:g}, {high:g}] {unit}")
+        out[key] = value * UNIT_TO_SI[unit]
+    return out
 
 
 def _entry(path: str, key: str, raw, spec) -> float:
@@ -248,7 +295,10 @@ def load_rig_config(path: str | Path = hil_fixtures.RIG) -> RigConfig:
         over = _section(path, {f"per_axis.{n}": per.get(n) or {}}, f"per_axis.{n}", AXIS, partial=True)
         a = dict(common, **over)
         _check_axis(path, f"axis {n}", a)
-        axes.append(a)
+        try:
+            axes.append(designed(a, env))
+        except CmaxEntryError as exc:
+            raise RigConfigError(f"{path}: axis {n}: {exc}") from None
     plat_raw = data.get("platform")
     if not isinstance(plat_raw, dict):
         raise RigConfigError(f"{path}: platform: missing section")

@@ -32,7 +32,13 @@ def tradeoff_row(lap: str, tau_s: float, rig_yaml=DEFAULT_RIG) -> dict[str, floa
     return {"tau_s": tau_s, "band_s": s["a1.time_in_band_s"], "overshoot_mm": s["a1.overshoot_after_entry_mm"],
             "step_track_mm": s["a1.tracking_max_mm"], "step": step.outcome, "lag_s": v["a1.cmd_lag_s"],
             "cmd_p95_mm": v["a1.cmd_tracking_p95_mm"], "nominal_p95_mm": v["a1.tracking_p95_mm"],
-            "lap": lap_res.outcome}
+            "lap": lap_res.outcome + _failed(lap_res)}
+
+
+def _failed(res) -> str:
+    """' (name, ...)' of the failed measurements, '' if none."""
+    names = [m.name for m in res.measurements if m.outcome == "FAIL"]
+    return f" ({', '.join(names)})" if names else ""
 
 
 @tool_main
@@ -41,14 +47,20 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("lap", help="a lap (e.g. the DR2 .npz, or 'synthetic')")
     ap.add_argument("--rig", default=str(DEFAULT_RIG))
+    ap.add_argument("--times", default=",".join(f"{t:g}" for t in FILTER_TIMES_S),
+                    help="tracking filter times [s] (comma list; default %(default)s)")
     args = ap.parse_args(argv)
+    try:
+        times = [float(v) for v in args.times.split(",")]
+    except ValueError:
+        ap.error(f"--times {args.times!r}: a comma list of times in s")
     load_rig_config(args.rig)
     load_lap(args.lap)                          # bad input before any output
     print("| tracking PT2 [s] | step 10->70 (positioning job): into 1 mm band [s] | overshoot [mm] "
           "| max tracking [mm] | step | 2-DOF lap: lag behind the frame [s] | p95 after lag [mm] "
           "| p95 vs CMAX nominal [mm] | lap |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for tau in FILTER_TIMES_S:
+    for tau in times:
         r = tradeoff_row(args.lap, tau, args.rig)
         print(f"| {tau:g} | {r['band_s']:.2f} | {r['overshoot_mm']:.2f} | {r['step_track_mm']:.2f} | {r['step']} | "
               f"{r['lag_s']:.2f} | {r['cmd_p95_mm']:.2f} | {r['nominal_p95_mm']:.2f} | {r['lap']} |", flush=True)

@@ -34,7 +34,7 @@ import pytest
 
 from hil.acceptance.step import THREE_AXIS, run_step
 from hil.bench.lockstep import start_up
-from hil.rig.config import load_rig_config
+from hil.rig.config import designed, load_rig_config
 from hil.rig.virtual_rig import VirtualRig
 
 pytestmark = pytest.mark.hil
@@ -45,10 +45,11 @@ FRICTION = ("friction_coulomb", "friction_static", "friction_viscous")
 def _axes(cfg, scale=None, value=None):
     """A copy of the rig with axis values scaled (every axis, its own value) or set [SI]."""
     out = cfg.with_axis()
-    for a in out.axes:
+    for i, a in enumerate(out.axes):
         for k, f in (scale or {}).items():
             a[k] *= f
         a.update(value or {})
+        out.axes[i] = designed(a, cfg.environment)     # the CMAX computes its gains on the changed axis
     return out
 
 
