@@ -22,10 +22,22 @@ def _save(result, run, report_dir, name, expect="PASS"):
     write_report(result, run.recording, report_dir(name, expect), kind="lap", save_recording=True)
 
 
-def test_synthetic_lap_2dof_passes(report_dir):
+#: what the shipped rig's 2-DOF laps fail on (issue 19 item 3): the 0.17 s tracking filter lags the
+#: sender's command by about 0.34 s (limit 0.15 s); the CMAX's own nominal is tracked
+COMMAND_ONLY = {"a1.cmd_lag_s", "a1.cmd_tracking_p95_mm"}
+#: the tracking filter and gain factor that follow the command (README "Tracking mode")
+FOLLOWS = {"tracking_filter_time": 0.04, "gain_factor": 1.4}
+
+
+def _failed(result) -> set[str]:
+    return {m.name for m in result.measurements if m.outcome == "FAIL"}
+
+
+def test_synthetic_lap_2dof_fails_only_on_the_senders_command(report_dir):
     run, result = run_lap("synthetic", None, "2dof", DEFAULT_RIG, progress=False)
-    _save(result, run, report_dir, "lap-synthetic-2dof")
-    assert result.outcome == "PASS", [m for m in result.measurements if m.outcome == "FAIL"]
+    _save(result, run, report_dir, "lap-synthetic-2dof", expect="FAIL")
+    assert _failed(result) and _failed(result) <= COMMAND_ONLY, _failed(result)
+    assert _value(result, "a1.cmd_lag_s").value > 0.15
     assert _value(result, "a1.tracking_p95_mm").value < P95_LIMIT_MM
     c = run.counts
     assert c["frames_sent"] == c["frames_received"] + c["frames_lost"] == c["frames_generated"]
@@ -39,10 +51,19 @@ def test_synthetic_lap_2dof_passes(report_dir):
     assert np.nanmax(np.abs(rec["vest.vehicle_fx"])) > 0.17
 
 
-def test_dr2_lap_2dof_passes(dr2_npz, report_dir):
+def test_dr2_lap_2dof_follows_the_command_with_the_short_tracking_filter_and_more_gain(dr2_npz, report_dir):
+    """Issue 19 item 2: lag <= 0.15 s and p95 after it <= 2 mm on the 2-DOF DR2 lap with the driver,
+    the CMAX nominal p95 <= 2 mm too, with the tracking filter 0.04 s and a 140 % gain factor."""
+    run, result = run_lap(str(dr2_npz), None, "2dof", DEFAULT_RIG, progress=False, axis_overrides=FOLLOWS)
+    _save(result, run, report_dir, "lap-dr2-2dof-follows")
+    assert result.outcome == "PASS", _failed(result)
+    assert _value(result, "a1.cmd_lag_s").value <= 0.15 and _value(result, "a1.cmd_tracking_p95_mm").value <= 2.0
+
+
+def test_dr2_lap_2dof_fails_only_on_the_senders_command(dr2_npz, report_dir):
     run, result = run_lap(str(dr2_npz), None, "2dof", DEFAULT_RIG, progress=False)
-    _save(result, run, report_dir, "lap-dr2-2dof")
-    assert result.outcome == "PASS", [(m.name, m.value) for m in result.measurements if m.outcome == "FAIL"]
+    _save(result, run, report_dir, "lap-dr2-2dof", expect="FAIL")
+    assert _failed(result) == COMMAND_ONLY, _failed(result)
     assert _value(result, "a1.tracking_p95_mm").value < P95_LIMIT_MM   # issue 4: p95 under 2 mm
     # against the frame's stroke (seed 6.3's nominal) the report carries the lag and the after-lag figures
     assert 0.0 < _value(result, "a1.cmd_lag_s").value <= 1.0

@@ -16,9 +16,24 @@ pytestmark = pytest.mark.hil
 HIL = [sys.executable, "-m", "hil.cli"]
 
 
+def following_rig(repo, tmp_path) -> str:
+    """A copy of rig.yaml whose CMAX follows the sender's command (tracking filter 0.04 s, gain factor
+    140 %: README "Tracking mode"), so that the virtual run passes and the bench streams: the shipped
+    rig lags the command 0.34 s and the bench rightly refuses to stream it."""
+    text = (repo / "fixtures/rig.yaml").read_text()
+    for old, new in (("tracking_filter_time: {value: 0.17,", "tracking_filter_time: {value: 0.04,"),
+                     ("gain_factor: {value: 100.0,", "gain_factor: {value: 140.0,")):
+        assert old in text, old
+        text = text.replace(old, new)
+    out = tmp_path / "rig-follows.yaml"
+    out.write_text(text)
+    return str(out)
+
+
 def start_bench(repo, udp, easyip, out, *extra):
     """`hil bench` as a process streaming the synthetic lap to the rig on loopback."""
     return subprocess.Popen(HIL + ["bench", "--plc", f"127.0.0.1:{udp}", "--easyip-port", str(easyip), "synthetic",
+                                   "--rig", following_rig(repo, out.parent),
                                    "--report", str(out), *extra], cwd=repo, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 
@@ -36,7 +51,8 @@ def test_bench_streams_lap_to_rig_process_and_reads_back(rig_process, repo, repo
     udp, easyip = rig_process
     out = report_dir("bench-loopback")
     r = subprocess.run(HIL + ["bench", "--plc", f"127.0.0.1:{udp}", "--easyip-port", str(easyip), "synthetic",
-                              "--duration", "12", "--report", str(out)], cwd=repo, capture_output=True, text=True,
+                              "--rig", following_rig(repo, out.parent), "--duration", "12", "--report", str(out)],
+                       cwd=repo, capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
     assert "virtual rig run first: PASS" in r.stdout
