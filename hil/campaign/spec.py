@@ -27,8 +27,8 @@ COMMON_KEYS = ("name", "description", "kind", "key_measurements")
 #: the keys each kind uses, besides COMMON_KEYS
 KIND_KEYS = {
     "lap": ("laps", "duration", "platforms", "cueing", "loads", "controllers", "faults", "repeats", "seed", "rig",
-            "program"),
-    "step": ("steps", "loads", "controllers", "repeats", "rig"),
+            "program", "cmax"),
+    "step": ("steps", "loads", "controllers", "repeats", "rig", "cmax"),
     "fidelity": ("laps", "platforms", "repeats"),
 }
 ALL_KEYS = tuple(dict.fromkeys(COMMON_KEYS + tuple(k for keys in KIND_KEYS.values() for k in keys)))
@@ -362,6 +362,44 @@ def _faults(r: _Reader, doc: dict) -> list:
     return out
 
 
+def _cmax(r: _Reader, doc: dict, rig_path: str) -> list:
+    """Named CMAX settings (`--cmax` entries, rig.yaml units): ``{as_built: {}, heavy: {load_mass: 52}}``."""
+    from hil.rig.config import CMAX_ENTRIES, cmax_entries, load_rig_config
+    sets = r.mapping("cmax", doc.get("cmax", {"as_built": {}}))
+    if not sets:
+        raise r.error("cmax", "must name at least one CMAX setting (e.g. as_built: {})")
+    rig = load_rig_config(rig_path)
+    out = []
+    for name, body in sets.items():
+        key = f"cmax.{shown_key(name)}"
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise r.error(key, "a CMAX setting's name is 1..40 letters, digits or _ . + -")
+        body = r.mapping(key, body)
+        bad = unknown_keys(body, tuple(CMAX_ENTRIES))
+        if bad:
+            raise r.error(f"{key}.{shown_key(bad[0])}", f"unknown CMAX entry (allowed: {', '.join(CMAX_ENTRIES)})")
+        values = {}
+        for k, v in body.items():
+            unit, lo, hi = CMAX_ENTRIES[k]
+            values[k] = r.number(f"{key}.{k}", v, lo, hi)
+        try:
+            rig.with_axis(**cmax_entries([f"{k}={v!r}" for k, v in values.items()]))   # the CMAX computes for them
+        except InputError as exc:
+            raise r.error(key, str(exc)) from None
+        out.append((name, values))
+    return out
+
+
+def _cmax_argv(values: dict) -> list[str]:
+    return [arg for k, v in values.items() for arg in ("--cmax", f"{k}={v!r}")]
+
+
+def _with_cmax(params: dict, values: dict) -> dict:
+    """The cell's parameters with its CMAX entries; none (the rig as written) leaves them, and so the
+    ids of campaigns written before the `cmax` axis, as they were."""
+    return dict(params, cmax=values) if values else params
+
+
 def _fault_argv(values: dict) -> list[str]:
     argv = []
     for k in FAULT_KEYS:
@@ -383,21 +421,24 @@ def _lap_matrix(r: _Reader, doc: dict):
         program = (text, str(shipped.resolve() if shipped.is_absolute() and shipped.is_file()
                              else r.file("program", text)))
     axes = [("lap", laps), ("platform", platforms), ("cueing", cueing), ("load", _loads(r, doc, rig_path, "driver")),
-            ("control", _controllers(r, doc)), ("faults", _faults(r, doc)), ("repeat", _repeats(r, doc, True))]
+            ("control", _controllers(r, doc)), ("cmax", _cmax(r, doc, rig_path)), ("faults", _faults(r, doc)),
+            ("repeat", _repeats(r, doc, True))]
 
     def row(combo) -> Cell:
-        (lap_l, lap), (pl_l, platform), (cu_l, cue), (lo_l, load), (co_l, control), (fa_l, faults), \
-            (re_l, (repeat, seed)) = combo
-        params = {"kind": "lap", "lap": lap["lap"], "duration_s": lap["duration_s"], "platform": platform,
-                  "cueing": cue["cueing"], "load": load, "control": control, "faults": faults, "repeat": repeat,
-                  "seed": seed, "rig": rig_text, "program": program and program[0]}
+        (lap_l, lap), (pl_l, platform), (cu_l, cue), (lo_l, load), (co_l, control), (cm_l, cmax), \
+            (fa_l, faults), (re_l, (repeat, seed)) = combo
+        params = _with_cmax({"kind": "lap", "lap": lap["lap"], "duration_s": lap["duration_s"], "platform": platform,
+                             "cueing": cue["cueing"], "load": load, "control": control, "faults": faults,
+                             "repeat": repeat, "seed": seed, "rig": rig_text, "program": program and program[0]},
+                            cmax)
         argv = ["lap", lap["run_as"], "--platform", platform, "--load", load, "--rig", rig_path]
         argv += ["--cueing", cue["run_as"]] if cue["run_as"] else []
         argv += ["--program", program[1]] if program else []
         argv += ["--control", control] if control else []
+        argv += _cmax_argv(cmax)
         argv += ["--duration", repr(lap["duration_s"])] if lap["duration_s"] is not None else []
         argv += _fault_argv(faults) + ["--seed", str(seed)]
-        labels = dict(zip((a for a, _ in axes), (lap_l, pl_l, cu_l, lo_l, co_l, fa_l, re_l)))
+        labels = dict(zip((a for a, _ in axes), (lap_l, pl_l, cu_l, lo_l, co_l, cm_l, fa_l, re_l)))
         return Cell(cell_id(params), "lap", params, labels, tuple(argv))
     return axes, row
 
@@ -424,15 +465,15 @@ def _step_matrix(r: _Reader, doc: dict):
             raise r.error(f"steps[{i}]", f"repeats steps[{labels.index(s)}]")
     rig_text, rig_path = _rig(r, doc)
     axes = [("step", steps), ("load", _loads(r, doc, rig_path, "empty")), ("control", _controllers(r, doc)),
-            ("repeat", _repeats(r, doc, False))]
+            ("cmax", _cmax(r, doc, rig_path)), ("repeat", _repeats(r, doc, False))]
 
     def row(combo) -> Cell:
-        (st_l, (axis, s_from, s_to)), (lo_l, load), (co_l, control), (re_l, (repeat, _)) = combo
-        params = {"kind": "step", "axis": axis, "from_mm": s_from, "to_mm": s_to, "load": load, "control": control,
-                  "repeat": repeat, "rig": rig_text}
+        (st_l, (axis, s_from, s_to)), (lo_l, load), (co_l, control), (cm_l, cmax), (re_l, (repeat, _)) = combo
+        params = _with_cmax({"kind": "step", "axis": axis, "from_mm": s_from, "to_mm": s_to, "load": load,
+                             "control": control, "repeat": repeat, "rig": rig_text}, cmax)
         argv = ["step-test", "--axis", str(axis), "--from", str(s_from), "--to", str(s_to), "--rig", rig_path,
-                "--load", load] + (["--control", control] if control else [])
-        labels = dict(zip((a for a, _ in axes), (st_l, lo_l, co_l, re_l)))
+                "--load", load] + (["--control", control] if control else []) + _cmax_argv(cmax)
+        labels = dict(zip((a for a, _ in axes), (st_l, lo_l, co_l, cm_l, re_l)))
         return Cell(cell_id(params), "step", params, labels, tuple(argv))
     return axes, row
 

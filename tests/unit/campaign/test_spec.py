@@ -31,13 +31,21 @@ def test_the_shipped_example_is_2_laps_x_2_cueing_modes_x_2_load_cases():
     assert all(cell.argv[:2] == ("lap", "synthetic") for cell in c.cells)
 
 
+@pytest.mark.parametrize("name, kind, cells", [("cmax_entries_lap.yaml", "lap", 6),
+                                              ("cmax_entries_steps.yaml", "step", 18)])
+def test_the_shipped_cmax_campaigns_sweep_six_settings(name, kind, cells):
+    c = load_campaign(hil_fixtures.path("campaigns", name))
+    assert c.kind == kind and len(c.cells) == cells and len({x.id for x in c.cells}) == cells
+    assert next(a for a in c.axes if a.name == "cmax").labels[0] == "as_built"
+
+
 def test_the_matrix_expands_in_file_order_into_hil_lap_command_lines(tmp_path):
     c = load_campaign(_write(tmp_path, BASE + "faults: {none: {}, lossy: {loss: 0.1, delay_ms: 5}}\nrepeats: 2\n"
                              "seed: 7\ncontrollers: [rig]\n"))
     assert len(c.cells) == 2 * 2 * 2 * 2 * 2
     first, last = c.cells[0], c.cells[-1]
     assert first.axes == {"lap": "synthetic 6s", "platform": "2dof", "cueing": "2dof", "load": "empty",
-                          "control": "rig", "faults": "none", "repeat": "#1 seed 7"}
+                          "control": "rig", "cmax": "as_built", "faults": "none", "repeat": "#1 seed 7"}
     assert last.axes["lap"] == "synthetic 8s" and last.axes["faults"] == "lossy" and last.axes["repeat"] == "#2 seed 8"
     argv = list(last.argv)
     assert argv[:2] == ["lap", "synthetic"] and argv[argv.index("--duration") + 1] == "8.0"
@@ -70,6 +78,26 @@ def test_step_and_fidelity_campaigns(tmp_path):
                              "f.yaml"))
     assert [c.argv for c in f.cells] == [("fidelity", "synthetic", "--platforms", "3dof,2dof"),
                                          ("fidelity", "synthetic", "--platforms", "6dof")]
+
+
+def test_cmax_settings_are_an_axis_of_hil_lap_and_step_test_command_lines(tmp_path):
+    text = "cmax: {as_built: {}, heavy: {load_mass: 52, damping_factor: 140}}\n"
+    lap = load_campaign(_write(tmp_path, BASE + text, "l.yaml"))
+    plain = load_campaign(_write(tmp_path, BASE, "p.yaml"))
+    assert len(lap.cells) == 2 * len(plain.cells) and [a.name for a in lap.varying][-1] == "cmax"
+    built = [c for c in lap.cells if c.axes["cmax"] == "as_built"]
+    # the rig as written: no entries in the parameters, so the ids of a campaign without the axis stay
+    assert [c.id for c in built] == [c.id for c in plain.cells] and "--cmax" not in built[0].argv
+    heavy = next(c for c in lap.cells if c.axes["cmax"] == "heavy")
+    assert heavy.params["cmax"] == {"load_mass": 52.0, "damping_factor": 140.0}
+    argv = list(heavy.argv)
+    assert [argv[i + 1] for i, a in enumerate(argv) if a == "--cmax"] == ["load_mass=52.0", "damping_factor=140.0"]
+    from hil.cli import build_parser
+    from hil.rig.config import cmax_entries
+    args = build_parser().parse_args([*argv, "--report", str(tmp_path / "r")])
+    assert cmax_entries(args.cmax) == pytest.approx({"load_mass": 52.0, "damping_factor": 1.4})
+    step = load_campaign(_write(tmp_path, "kind: step\n" + text, "s.yaml"))
+    assert [c.argv[-2:] for c in step.cells] == [("--load", "empty"), ("--cmax", "damping_factor=140.0")]
 
 
 def test_relative_files_are_relative_to_the_campaign_file(tmp_path):
@@ -111,6 +139,11 @@ def test_relative_files_are_relative_to_the_campaign_file(tmp_path):
     ("kind: fidelity\nlaps: [synthetic]\nplatforms: ['3dof,9dof']\n", "platforms[0]", "platforms from"),
     ("laps: [synthetic]\nkey_measurements: 3\n", "key_measurements", "list of measurement names"),
     ("- just a list\n", "<file>", "must be a mapping"),
+    ("laps: [synthetic]\ncmax: {heavy: {mass: 52}}\n", "cmax.heavy.mass", "unknown CMAX entry"),
+    ("laps: [synthetic]\ncmax: {x: {gain_factor: 5}}\n", "cmax.x.gain_factor", "10..1000"),
+    ("laps: [synthetic]\ncmax: {x: {load_mass: 120}}\n", "cmax.x", "the cylinder holds 935 N"),
+    ("laps: [synthetic]\ncmax: {}\n", "cmax", "at least one"),
+    ("kind: step\ncmax: {x: {supply_parameter: 2}}\n", "cmax.x.supply_parameter", "3..10"),
 ])
 def test_a_bad_campaign_is_one_line_naming_file_and_key(tmp_path, text, key, words):
     p = _write(tmp_path, text)
