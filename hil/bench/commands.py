@@ -77,6 +77,47 @@ def add_cmax_option(p: argparse.ArgumentParser) -> None:
                    "(hil/control/cmax_design.py). Repeat for several")
 
 
+def add_ensemble_options(p: argparse.ArgumentParser) -> None:
+    """--ensemble FILE, --workers N: the same acceptance on every variant of the plausible rig (issue 20)."""
+    p.add_argument("--ensemble", default=None, metavar="FILE",
+                   help="run on every variant of an ensemble file (schema ensemble/1, e.g. "
+                   "fixtures/ensembles/plausible.yaml) and report each judged measurement's spread, the share "
+                   "of variants that PASS (with a 95 %% Wilson interval) and the varied parameters that drive "
+                   "each failure; exit 0 only if every variant PASSes")
+    p.add_argument("--workers", type=int, default=1, metavar="N", help="processes for --ensemble (default 1)")
+
+
+def _ensemble(args, run_one) -> int:
+    """Run ``run_one`` on every variant of ``args.ensemble``; print and write the ensemble's verdict."""
+    import json
+    from hil.acceptance.ensemble import render, run_ensemble
+    from hil.progress import ProgressBar
+    from hil.rig.config import load_rig_config
+    from hil.rig.variation import load_ensemble
+    if not 1 <= args.workers <= 64:
+        return _fail(f"--workers {args.workers}: must be 1..64")
+    try:
+        check_report_dir(args.report)
+        cfg = load_rig_config(args.rig).with_axis(**cmax_entries_of(args))
+        ens = load_ensemble(args.ensemble, cfg)
+        with ProgressBar(100, f"ensemble {Path(args.ensemble).name} ({ens.variants} variants)", unit="%") as bar:
+            result = run_ensemble(ens, cfg, run_one, args.workers, progress=lambda f: bar.update(100 * f))
+    except input_errors() as exc:
+        return _fail(str(exc))
+    out = Path(args.report)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "ensemble.json").write_text(json.dumps(result.to_json(), indent=1, allow_nan=True))
+    print(render(result))
+    print(f"report: {out / 'ensemble.json'}")
+    return EXIT_PASS if all(o == "PASS" for o in result.outcomes) else EXIT_FAIL
+
+
+def cmax_entries_of(args) -> dict:
+    """The SI axis values of the command's --cmax items."""
+    from hil.rig.config import cmax_entries
+    return cmax_entries(getattr(args, "cmax", None))
+
+
 def add_control_option(p: argparse.ArgumentParser) -> None:
     """--control cmax|platform: the axis control (issue 9); default: rig.yaml's control.mode."""
     p.add_argument("--control", default=None, choices=("cmax", "platform"),
@@ -188,6 +229,10 @@ def cmd_step_test(args) -> int:
     if args.roll_limit_deg is not None and not (math.isfinite(args.roll_limit_deg) and args.roll_limit_deg > 0):
         return _fail(f"--roll-limit-deg {args.roll_limit_deg}: the roll limit must be an angle > 0 deg")
     axes = (1, 2, 3) if args.axis == "all" else (int(args.axis),)
+    if args.ensemble:
+        import functools
+        from hil.acceptance.ensemble import step_variant
+        return _ensemble(args, functools.partial(step_variant, axes, args.from_mm, args.to_mm, args.load, args.control))
     codes = {}
     for k in axes:
         report = Path(args.report) / f"axis{k}" if len(axes) > 1 else args.report
@@ -214,6 +259,19 @@ def cmd_lap(args) -> int:
         if not (math.isfinite(v) and v > 0):
             return _fail(f"{opt} {v:g}: a limit must be > 0")
     limits = TrackingLimits(args.lag_limit, args.p95_limit)
+    if args.ensemble:
+        import functools
+        from hil.acceptance.ensemble import lap_variant
+        from hil.telemetry.lap_names import resolve_lap
+        from hil.bench.lockstep import RunFaults
+        try:
+            injected = faults_from(args) != RunFaults()
+        except input_errors() as exc:
+            return _fail(str(exc))
+        if injected:
+            return _fail("--ensemble runs every variant without fault injection: drop the fault options")
+        return _ensemble(args, functools.partial(lap_variant, str(resolve_lap(args.lap)), args.cueing, args.platform,
+                                                 args.load, args.control, args.duration, limits))
     return _acceptance(lambda: run_lap(args.lap, args.cueing, args.platform, args.rig, args.program,
                                        faults_from(args), args.load, args.duration, control=args.control,
                                        axis_overrides=cmax_entries(args.cmax), limits=limits),
@@ -247,6 +305,7 @@ def register(sub) -> None:
     add_load_option(p, "empty")
     add_control_option(p)
     add_cmax_option(p)
+    add_ensemble_options(p)
     p.add_argument("--roll-limit-deg", type=float, default=None, metavar="DEG",
                    help="largest body roll error allowed against the nominal pose [deg] (default 0.38: the roll "
                    "three legs each inside the 1 mm tolerance can give, 2 mm over the 0.30 m between the rear joints)")
@@ -277,6 +336,7 @@ def register(sub) -> None:
     add_load_option(p, "driver")
     add_control_option(p)
     add_cmax_option(p)
+    add_ensemble_options(p)
     p.add_argument("--loop", default=None, choices=("compiled", "interpreted"), help="scan loop: compiled (default) "
                    "or the interpreted reference; what the compiled loop cannot run falls back, as report.json says")
     p.add_argument("--duration", type=duration_arg, default=None, help="use only the first S seconds of the lap")

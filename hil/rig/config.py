@@ -186,7 +186,8 @@ def _section(path: str, data: dict, name: str, schema: dict, partial: bool = Fal
     return out
 
 
-def _check_axis(path: str, name: str, a: dict[str, float]) -> None:
+def check_axis(path: str, name: str, a: dict[str, float]) -> None:
+    """RigConfigError naming file and key if the axis values contradict each other."""
     if a["rod"] >= a["bore"]:
         raise RigConfigError(f"{path}: {name}.rod: must be smaller than bore")
     if a["software_limit_low"] > a["software_limit_high"]:
@@ -224,7 +225,7 @@ def _points(path: str, key: str, raw, n: int) -> list:
     return out[0] if n == 0 else out
 
 
-def _check_load(path: str, key: str, case: LoadCase, joints: list, gravity: float) -> None:
+def check_load_case(path: str, key: str, case: LoadCase, joints: list, gravity: float) -> None:
     """A load case the body can carry: a positive-definite mass matrix, every leg in compression."""
     if np.linalg.eigvalsh(mass_matrix(case)).min() <= 1e-9:
         raise RigConfigError(f"{path}: {key}.inertia_roll: the mass matrix is singular (give the roll and "
@@ -254,7 +255,7 @@ def _load_cases(path: str, raw, joints: list, gravity: float) -> dict[str, LoadC
             raise RigConfigError(f"{path}: {key}.cg: {cg} outside x, y in [-2, 2] m and height in [0, 3] m")
         out[str(name)] = LoadCase(str(name), scalars["mass"], scalars["inertia_roll"],
                                   scalars["inertia_pitch"], tuple(cg))
-        _check_load(path, key, out[str(name)], joints, gravity)
+        check_load_case(path, key, out[str(name)], joints, gravity)
     return out
 
 
@@ -294,7 +295,7 @@ def load_rig_config(path: str | Path = hil_fixtures.RIG) -> RigConfig:
     for n in (1, 2, 3):
         over = _section(path, {f"per_axis.{n}": per.get(n) or {}}, f"per_axis.{n}", AXIS, partial=True)
         a = dict(common, **over)
-        _check_axis(path, f"axis {n}", a)
+        check_axis(path, f"axis {n}", a)
         try:
             axes.append(designed(a, env))
         except CmaxEntryError as exc:

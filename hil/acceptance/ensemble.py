@@ -1,0 +1,180 @@
+"""A verdict with its confidence: one acceptance run on every variant of an ensemble (issue 20).
+
+Each variant of the ensemble (hil.rig.variation) is a full rig.yaml; the same acceptance (a step,
+the three steps, a lap) runs on each, in ``workers`` processes, and the results are summed up per
+judged measurement: its spread over the variants (min, p5, median, p95, max) and the share of
+variants that PASS it; for the whole verdict the PASS share with its 95 % Wilson interval; and for
+each measurement that fails somewhere, the varied parameters that drive it (Spearman rank
+correlation of the parameter's value with the measurement's over the variants: |rho| near 1 means
+it decides it, near 0 that it does not). Variants run one by one through the same code as a single
+run, so a variant run alone gives its result exactly (no vectorised loop yet).
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hil.acceptance.measurement import FAIL, PASS, TestResult
+from hil.rig.config import RigConfig
+from hil.rig.variation import Ensemble
+
+#: the confidence of the PASS-share interval
+CONFIDENCE = 0.95
+ERROR = "ERROR"
+#: the pseudo-measurement of the whole verdict: 1 where the variant PASSes
+VERDICT = "verdict"
+
+
+@dataclass
+class EnsembleResult:
+    """What every variant gave: its outcome, its judged measurements (value and outcome), any error."""
+
+    ensemble: Ensemble
+    sample: np.ndarray                      # (variants, parameters), file units
+    outcomes: list[str]
+    values: dict[str, np.ndarray] = field(default_factory=dict)      # name -> value per variant (NaN: absent)
+    outcomes_by: dict[str, list[str]] = field(default_factory=dict)  # name -> outcome per variant ('' absent)
+    units: dict[str, str] = field(default_factory=dict)
+    errors: dict[int, str] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return len(self.outcomes)
+
+    def pass_share(self) -> tuple[int, float, float, float]:
+        """(variants that PASS, share, low, high of the Wilson interval at CONFIDENCE)."""
+        from scipy.stats import binomtest
+        k = sum(o == PASS for o in self.outcomes)
+        ci = binomtest(k, self.n).proportion_ci(CONFIDENCE, method="wilson")
+        return k, k / self.n, float(ci.low), float(ci.high)
+
+    def measurement_rows(self) -> list[dict]:
+        """Per judged measurement: spread over the variants and the share that PASS it, failing first."""
+        rows = []
+        for name, v in self.values.items():
+            outs = self.outcomes_by[name]
+            judged = [o for o in outs if o in (PASS, FAIL)]
+            if not judged:
+                continue
+            finite = v[np.isfinite(v)]
+            q = np.percentile(finite, [0, 5, 50, 95, 100]) if finite.size else [math.nan] * 5
+            rows.append({"name": name, "units": self.units[name], "min": q[0], "p5": q[1], "median": q[2],
+                         "p95": q[3], "max": q[4], "pass_share": sum(o == PASS for o in judged) / len(judged),
+                         "n": len(judged)})
+        return sorted(rows, key=lambda r: (r["pass_share"], r["name"]))
+
+    def drivers(self, name: str, top: int = 3) -> list[tuple[str, float]]:
+        """The varied parameters with the largest |Spearman rho| against measurement ``name``."""
+        from scipy.stats import spearmanr
+        v = self.values[name]
+        ok = np.isfinite(v)
+        out = []
+        for j, p in enumerate(self.ensemble.parameters):
+            x = self.sample[ok, j]
+            if ok.sum() < 3 or np.ptp(x) == 0 or np.ptp(v[ok]) == 0:
+                continue
+            rho = float(spearmanr(x, v[ok]).statistic)
+            if math.isfinite(rho):
+                out.append((p.label, rho))
+        return sorted(out, key=lambda t: -abs(t[1]))[:top]
+
+    def to_json(self) -> dict:
+        k, share, lo, hi = self.pass_share()
+        return {"ensemble": self.ensemble.path, "variants": self.n, "seed": self.ensemble.seed,
+                "sampler": self.ensemble.sampler,
+                "parameters": [{"label": p.label, "kind": p.kind, "args": list(p.args), "unit": p.unit,
+                                "source": p.source} for p in self.ensemble.parameters],
+                "sample": self.sample.tolist(), "outcomes": self.outcomes,
+                "pass": {"count": k, "share": share, "confidence": CONFIDENCE, "low": lo, "high": hi},
+                "measurements": [dict(r, drivers=self.drivers(r["name"]) if r["pass_share"] < 1.0 else [])
+                                 for r in self.measurement_rows()],
+                "errors": {str(i): e for i, e in self.errors.items()}}
+
+
+def _run_variant(run_one, ens: Ensemble, cfg: RigConfig, row: np.ndarray, index: int):
+    """(outcome, [(name, value, units, outcome)], error) of one variant; a bad variant is an ERROR row."""
+    from plc_emulator.input_error import InputError
+    from hil.bench.lockstep import StartupError
+    try:
+        res: TestResult = run_one(ens.rig(cfg, row, index))
+    except StartupError as exc:        # a rig that never starts up FAILs (as `hil step-test` / `hil lap` say)
+        return FAIL, [], f"start-up failed: {exc}"
+    except InputError as exc:          # a variant rig.yaml refuses
+        return ERROR, [], str(exc)
+    return res.outcome, [(m.name, float(m.value), m.units, m.outcome) for m in res.measurements], None
+
+
+def run_ensemble(ens: Ensemble, cfg: RigConfig, run_one, workers: int = 1, progress=None) -> EnsembleResult:
+    """Run ``run_one(rig_config) -> TestResult`` (picklable) on every variant of ``ens`` over ``cfg``."""
+    sample = ens.sample()
+    job = functools.partial(_run_variant, run_one, ens, cfg)
+    rows = list(range(len(sample)))
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            results = []
+            for i, r in enumerate(pool.map(job, sample, rows)):
+                results.append(r)
+                if progress:
+                    progress((i + 1) / len(sample))
+    else:
+        results = []
+        for i, row in enumerate(sample):
+            results.append(job(row, i))
+            if progress:
+                progress((i + 1) / len(sample))
+    out = EnsembleResult(ens, sample, [r[0] for r in results])
+    for i, (verdict, ms, err) in enumerate(results):
+        if err:
+            out.errors[i] = err
+        # the whole verdict as a measurement of its own (1 PASS, 0 not), so that its drivers are found too
+        for name, value, units, outcome in [(VERDICT, float(verdict == PASS), "1", verdict)] + ms:
+            if name not in out.values:
+                out.values[name] = np.full(len(sample), np.nan)
+                out.outcomes_by[name] = [""] * len(sample)
+                out.units[name] = units
+            out.values[name][i] = value
+            out.outcomes_by[name][i] = outcome
+    return out
+
+
+def render(result: EnsembleResult, width: int = 110) -> str:
+    """The ensemble's verdict as text: failing measurements first, with their drivers; the PASS share last."""
+    lines = [f"{'PASS%':>6}  {'MEASUREMENT':<34} {'MIN':>9} {'P5':>9} {'MEDIAN':>9} {'P95':>9} {'MAX':>9}  UNITS"]
+    for r in result.measurement_rows():
+        lines.append(f"{100 * r['pass_share']:6.1f}  {r['name'][:34]:<34} {r['min']:9.4g} {r['p5']:9.4g} "
+                     f"{r['median']:9.4g} {r['p95']:9.4g} {r['max']:9.4g}  {r['units']}")
+        if r["pass_share"] < 1.0:
+            drv = ", ".join(f"{label} {rho:+.2f}" for label, rho in result.drivers(r["name"]))
+            lines.append(f"{'':8}driven by (Spearman rho): {drv or 'none of the varied parameters'}"[:width])
+    for i, e in sorted(result.errors.items()):
+        lines.append(f"{result.outcomes[i]:<7} variant {i}: {e}"[:width])
+    k, share, lo, hi = result.pass_share()
+    lines.append(f"ENSEMBLE VERDICT: PASS on {k} of {result.n} variants ({100 * share:.0f} %; "
+                 f"{100 * CONFIDENCE:.0f} % Wilson interval {100 * lo:.0f}..{100 * hi:.0f} %)")
+    return "\n".join(lines)
+
+
+def step_variant(axes: tuple[int, ...], s_from: int, s_to: int, load: str, control, cfg: RigConfig) -> TestResult:
+    """The step test of each of ``axes`` in turn on one variant, as one result (PASS if every step
+    PASSes); a measurement of the body is named after its step (``a2:body.roll_error_max_deg``)."""
+    from hil.acceptance.step import run_step
+    out = TestResult(f"step {s_from} -> {s_to} mm, axes {', '.join(map(str, axes))} each in turn")
+    for k in axes:
+        res = run_step(k, s_from, s_to, cfg, load=load, control=control)[1]
+        for m in res.measurements:
+            if not m.name.startswith(f"a{k}."):
+                m = dataclasses.replace(m, name=f"a{k}:{m.name}")
+            out.add(m)
+    return out
+
+
+def lap_variant(lap: str, cueing, platform: str, load: str, control, duration_s, limits, cfg: RigConfig) -> TestResult:
+    """One lap on one variant (hil.acceptance.lap_run.run_lap, no progress bar)."""
+    from hil.acceptance.lap_run import run_lap
+    return run_lap(lap, cueing, platform, cfg, load=load, duration_s=duration_s, progress=False, control=control,
+                   limits=limits)[1]
