@@ -106,22 +106,13 @@ class Ensemble:
                 if where == "axis":
                     axes = range(3) if len(rest) == 1 else [int(rest[0]) - 1]
                     name = rest[-1]
-                    unit, lo, hi = AXIS[name]
                     for i in axes:
-                        si = float(out.axes[i][name] * v if p.kind == "scale" else v * UNIT_TO_SI[unit])
-                        if not lo * UNIT_TO_SI[unit] - 1e-12 <= si <= hi * UNIT_TO_SI[unit] + 1e-12:
-                            raise self._error(key, f"variant {index}: {si / UNIT_TO_SI[unit]:g} {unit} outside "
-                                              f"[{lo:g}, {hi:g}] {unit}")
-                        out.axes[i][name] = si
+                        out.axes[i][name] = self._checked(key, index, out.axes[i][name], p, v, AXIS[name])
                 else:
                     case_name, name = rest
                     case = cases[case_name]
-                    unit, lo, hi = LOAD_KEYS[name]
                     now = case.cg_m[_CG[name]] if name in _CG else getattr(case, _FIELD[name])
-                    si = float(now * v if p.kind == "scale" else v * UNIT_TO_SI[unit])
-                    if not lo - 1e-12 <= si / UNIT_TO_SI[unit] <= hi + 1e-12:
-                        raise self._error(key, f"variant {index}: {si / UNIT_TO_SI[unit]:g} {unit} outside "
-                                          f"[{lo:g}, {hi:g}] {unit}")
+                    si = self._checked(key, index, now, p, v, LOAD_KEYS[name])
                     if name in _CG:
                         cg = list(case.cg_m)
                         cg[_CG[name]] = si
@@ -140,6 +131,14 @@ class Ensemble:
         except (RigConfigError, ValueError) as exc:
             raise VariationError(f"{self.path}: variant {index}: {exc}") from None
         return out
+
+    def _checked(self, key: str, index: int, now: float, p: Parameter, v: float, spec: tuple) -> float:
+        """The SI value of ``p`` at ``v`` (a factor on ``now`` for a scale), inside rig.yaml's range ``spec``."""
+        unit, lo, hi = spec
+        si = float(now * v if p.kind == "scale" else v * UNIT_TO_SI[unit])
+        if not lo - 1e-12 <= si / UNIT_TO_SI[unit] <= hi + 1e-12:
+            raise self._error(key, f"variant {index}: {si / UNIT_TO_SI[unit]:g} {unit} outside [{lo:g}, {hi:g}] {unit}")
+        return si
 
     def _error(self, key: str, message: str) -> VariationError:
         return VariationError(self.path, key, message)
