@@ -15,7 +15,8 @@ P_DBC = 42                                                            # valve fr
 P_DBCV = 43                                                           # m/s
 P_TAU_TRACK = 44                                                      # s: PT2 of CONT tracking setpoints
 P_JOBS = 45                                                           # 1: every new setpoint a positioning job
-N_P = 46
+P_SPOOL_K, P_SPOOL_DT, P_SPOOL_TAU = 46, 47, 48                       # the spool lag's factor, for (dt, tau)
+N_P = 49
 
 # --- S: physical state ---
 S_X, S_V, S_P1, S_P2, S_SPOOL, S_FC, S_STUCK, S_A = 0, 1, 2, 3, 4, 5, 6, 7   # m, m/s, Pa, Pa, -, N, 0/1, m/s2

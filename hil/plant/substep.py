@@ -15,7 +15,7 @@ from hil.plant.cylinder import chamber_pressure_rates, friction_step, stop_force
 from hil.plant.layout import (
     P_A1, P_A2, P_AIN, P_AOUT,
     P_APOLY, P_B, P_C, P_CLAMPED, P_CSTOP, P_DB, P_FC, P_FS, P_FV, P_G, P_KSTOP, P_L, P_LAM, P_M, P_PATM,
-    P_PS, P_T, P_TAU_SPOOL, P_V01, P_V02, P_VS,
+    P_PS, P_SPOOL_DT, P_SPOOL_K, P_SPOOL_TAU, P_T, P_TAU_SPOOL, P_V01, P_V02, P_VS,
     P_VSTICK, S_A, S_CMD, S_FC, S_P1, S_P2, S_SPOOL, S_STUCK, S_V, S_X,
 )
 from hil.plant.valve import chamber_flows
@@ -68,7 +68,11 @@ def physics_substep(P, S, B, BP, dt):
         tau = p[P_TAU_SPOOL]
         # spool: first-order lag towards the command (exact discretisation)
         if tau > 0.0:
-            s[S_SPOOL] += (1.0 - math.exp(-dt / tau)) * (s[S_CMD] - s[S_SPOOL])
+            if p[P_SPOOL_DT] != dt or p[P_SPOOL_TAU] != tau:     # the same factor, computed once per (dt, tau)
+                p[P_SPOOL_K] = 1.0 - math.exp(-dt / tau)
+                p[P_SPOOL_DT] = dt
+                p[P_SPOOL_TAU] = tau
+            s[S_SPOOL] += p[P_SPOOL_K] * (s[S_CMD] - s[S_SPOOL])
         else:
             s[S_SPOOL] = s[S_CMD]
         x = s[S_X]
