@@ -5,9 +5,10 @@ the three steps, a lap) runs on each, in ``workers`` processes, and the results 
 judged measurement: its spread over the variants (min, p5, median, p95, max) and the share of
 variants that PASS it; for the whole verdict the PASS share with its 95 % Wilson interval; and for
 each measurement that fails somewhere, the varied parameters that drive it (Spearman rank
-correlation of the parameter's value with the measurement's over the variants: |rho| near 1 means
-it decides it, near 0 that it does not). Variants run one by one through the same code as a single
-run, so a variant run alone gives its result exactly (no vectorised loop yet).
+correlation of the parameter's value with the measurement's over the variants, significant at
+5 %: |rho| near 1 means it decides it; an insignificant one is not listed). Variants run one by
+one through the same code as a single run, so a variant run alone gives its result exactly (no
+vectorised loop yet).
 """
 from __future__ import annotations
 
@@ -68,8 +69,10 @@ class EnsembleResult:
                          "n": len(judged)})
         return sorted(rows, key=lambda r: (r["pass_share"], r["name"]))
 
-    def drivers(self, name: str, top: int = 3) -> list[tuple[str, float]]:
-        """The varied parameters with the largest |Spearman rho| against measurement ``name``."""
+    def drivers(self, name: str, top: int = 3, alpha: float = 0.05) -> list[tuple[str, float]]:
+        """The varied parameters with the largest |Spearman rho| against measurement ``name``, those
+        whose correlation is significant at ``alpha`` only (with 32 variants |rho| above about 0.35):
+        a smaller one is what chance gives a parameter the run never reads."""
         from scipy.stats import spearmanr
         v = self.values[name]
         ok = np.isfinite(v)
@@ -78,8 +81,9 @@ class EnsembleResult:
             x = self.sample[ok, j]
             if ok.sum() < 3 or np.ptp(x) == 0 or np.ptp(v[ok]) == 0:
                 continue
-            rho = float(spearmanr(x, v[ok]).statistic)
-            if math.isfinite(rho):
+            test = spearmanr(x, v[ok])
+            rho = float(test.statistic)
+            if math.isfinite(rho) and float(test.pvalue) < alpha:
                 out.append((p.label, rho))
         return sorted(out, key=lambda t: -abs(t[1]))[:top]
 
@@ -150,7 +154,7 @@ def render(result: EnsembleResult, width: int = 110) -> str:
                      f"{r['median']:9.4g} {r['p95']:9.4g} {r['max']:9.4g}  {r['units']}")
         if r["pass_share"] < 1.0:
             drv = ", ".join(f"{label} {rho:+.2f}" for label, rho in result.drivers(r["name"]))
-            lines.append(f"{'':8}driven by (Spearman rho): {drv or 'none of the varied parameters'}"[:width])
+            lines.append(f"{'':8}driven by (Spearman rho, p < 0.05): {drv or 'none of the varied parameters'}"[:width])
     for i, e in sorted(result.errors.items()):
         lines.append(f"{result.outcomes[i]:<7} variant {i}: {e}"[:width])
     k, share, lo, hi = result.pass_share()
