@@ -87,6 +87,19 @@ class EnsembleResult:
                 out.append((p.label, rho))
         return sorted(out, key=lambda t: -abs(t[1]))[:top]
 
+    def worst(self) -> int | None:
+        """The variant that FAILs the most judged measurements (a start-up failure counts as all of
+        them; ties: the first); None if every variant PASSes."""
+        failing = [i for i, o in enumerate(self.outcomes) if o != PASS]
+        if not failing:
+            return None
+        n_judged = len(self.values)
+
+        def fails(i: int) -> int:
+            n = sum(outs[i] == FAIL for name, outs in self.outcomes_by.items() if name != VERDICT)
+            return n if n else n_judged
+        return max(failing, key=lambda i: (fails(i), -i))
+
     def to_json(self) -> dict:
         k, share, lo, hi = self.pass_share()
         return {"ensemble": self.ensemble.path, "variants": self.n, "seed": self.ensemble.seed,
@@ -97,7 +110,7 @@ class EnsembleResult:
                 "pass": {"count": k, "share": share, "confidence": CONFIDENCE, "low": lo, "high": hi},
                 "measurements": [dict(r, drivers=self.drivers(r["name"]) if r["pass_share"] < 1.0 else [])
                                  for r in self.measurement_rows()],
-                "errors": {str(i): e for i, e in self.errors.items()}}
+                "errors": {str(i): e for i, e in self.errors.items()}, "worst": self.worst()}
 
 
 def _run_variant(run_one, ens: Ensemble, cfg: RigConfig, row: np.ndarray, index: int):

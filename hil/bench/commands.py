@@ -108,8 +108,27 @@ def _ensemble(args, run_one) -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "ensemble.json").write_text(json.dumps(result.to_json(), indent=1, allow_nan=True))
     print(render(result))
+    worst = result.worst()
+    if worst is not None:
+        rig = ens.write_rig(cfg, result.sample[worst], worst, out / "worst_variant_rig.yaml")
+        again = _without_options(sys.argv[1:], ("--ensemble", "--workers", "--rig", "--report"))
+        print(f"worst variant {worst}: {rig}; re-run it alone: hil {' '.join(again)} --rig {rig} "
+              f"--report {out / 'worst'}")
     print(f"report: {out / 'ensemble.json'}")
     return EXIT_PASS if all(o == "PASS" for o in result.outcomes) else EXIT_FAIL
+
+
+def _without_options(argv: list[str], options: tuple[str, ...]) -> list[str]:
+    """``argv`` without the given options and their values (``--opt V`` and ``--opt=V``)."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a in options:
+            skip = True
+        elif not a.startswith(tuple(f"{o}=" for o in options)):
+            out.append(a)
+    return out
 
 
 def cmax_entries_of(args) -> dict:

@@ -132,6 +132,39 @@ class Ensemble:
             raise VariationError(f"{self.path}: variant {index}: {exc}") from None
         return out
 
+    def write_rig(self, cfg: RigConfig, row: np.ndarray, index: int, out: str | Path) -> Path:
+        """Write variant ``index`` as a rig.yaml (``cfg``'s file with the varied values replaced, each
+        source saying so), so that it re-runs as a plain `hil lap` / `hil step-test --rig`. Values go
+        through the YAML's units, so the re-run equals the variant to the last digits, not bit for bit."""
+        import yaml
+        variant = self.rig(cfg, row, index)
+        data = read_yaml(cfg.path, VariationError)
+        note = f" [ensemble {Path(self.path).name}, variant {index}]"
+        per = data.setdefault("per_axis", {}) or {}
+        data["per_axis"] = per
+        for p in self.parameters:
+            for key in p.keys:
+                where, *rest = key.split(".")
+                if where == "axis":
+                    name = rest[-1]
+                    unit = AXIS[name][0]
+                    axes = range(3) if len(rest) == 1 else [int(rest[0]) - 1]
+                    for i in axes:
+                        entry = dict(data["axis"][name], value=variant.axes[i][name] / UNIT_TO_SI[unit])
+                        entry["source"] = str(entry["source"]) + note
+                        per.setdefault(i + 1, {})[name] = entry
+                else:
+                    case_name, name = rest
+                    case = variant.load_cases[case_name]
+                    sec = data["load_cases"][case_name]
+                    field_key = "cg" if name in _CG else name
+                    value = list(case.cg_m) if name in _CG else getattr(case, _FIELD[name])
+                    sec[field_key] = dict(sec[field_key], value=value, source=str(sec[field_key]["source"]) + note)
+        out = Path(out)
+        out.write_text(f"# {cfg.path} as variant {index} of the ensemble {self.path}\n"
+                       + yaml.safe_dump(data, sort_keys=False, width=1000))
+        return out
+
     def _checked(self, key: str, index: int, now: float, p: Parameter, v: float, spec: tuple) -> float:
         """The SI value of ``p`` at ``v`` (a factor on ``now`` for a scale), inside rig.yaml's range ``spec``."""
         unit, lo, hi = spec

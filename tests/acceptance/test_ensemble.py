@@ -88,8 +88,16 @@ def test_the_command_prints_the_share_writes_the_json_and_exits_1_unless_every_v
                  "  axis.supply_pressure: {uniform: [2.0, 3.0], unit: bar, source: test}\n")
     r = subprocess.run([sys.executable, "-m", "hil.cli", "step-test", "--ensemble", str(p), "--workers", "2",
                         "--report", str(tmp_path / "out")], cwd=repo, capture_output=True, text=True, timeout=300)
-    assert r.returncode in (0, 1) and "ENSEMBLE VERDICT: PASS on" in r.stdout, r.stdout + r.stderr
+    # a Latin hypercube of 4 over 2..3 bar puts two variants below the 2.6 bar supply_min: exit 1
+    assert r.returncode == 1 and ("ENSEMBLE VERDICT: PASS on 1 of 4" in r.stdout or
+        "ENSEMBLE VERDICT: PASS on 2 of 4" in r.stdout), r.stdout + r.stderr
     assert (tmp_path / "out" / "ensemble.json").exists()
+    # the worst variant, written out, fails alone as it did in the ensemble
+    worst = tmp_path / "out" / "worst_variant_rig.yaml"
+    assert f"--rig {worst}" in r.stdout
+    alone = subprocess.run([sys.executable, "-m", "hil.cli", "step-test", "--rig", str(worst), "--report",
+                            str(tmp_path / "worst")], cwd=repo, capture_output=True, text=True, timeout=300)
+    assert alone.returncode == 1, alone.stdout[-2000:] + alone.stderr
     bad = subprocess.run([sys.executable, "-m", "hil.cli", "step-test", "--ensemble", str(tmp_path / "none.yaml")],
                          cwd=repo, capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "none.yaml" in bad.stderr

@@ -107,3 +107,19 @@ def test_a_sampled_value_rig_yaml_would_refuse_names_the_variant_and_key(tmp_pat
     e = load_ensemble(_write(tmp_path, "vary: {axis.load_mass: {values: [120], unit: kg, source: s}}\n"), CFG)
     with pytest.raises(VariationError, match=r"variant 0: .*load_mass: 120 kg"):
         e.rig(CFG, e.sample()[0], 0)
+
+
+def test_a_variant_written_out_as_rig_yaml_loads_as_that_variant(tmp_path):
+    ens = load_ensemble(hil_fixtures.path("ensembles", "plausible.yaml"), CFG)
+    row = ens.sample()[5]
+    path = ens.write_rig(CFG, row, 5, tmp_path / "v5.yaml")
+    back, variant = load_rig_config(path), ens.rig(CFG, row, 5)
+    for a, b in zip(back.axes, variant.axes):
+        assert a.keys() == b.keys()
+        for k in a:
+            assert a[k] == pytest.approx(b[k], rel=1e-12, abs=1e-15), k
+    for name, case in variant.load_cases.items():
+        got = back.load_case(name)
+        assert got.mass_kg == pytest.approx(case.mass_kg) and got.cg_m == pytest.approx(case.cg_m)
+        assert got.inertia_roll_kg_m2 == pytest.approx(case.inertia_roll_kg_m2)
+    assert "variant 5" in path.read_text() and back.axes[0]["supply_pressure"] != CFG.axes[0]["supply_pressure"]
