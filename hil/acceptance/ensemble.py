@@ -41,6 +41,7 @@ class EnsembleResult:
     values: dict[str, np.ndarray] = field(default_factory=dict)      # name -> value per variant (NaN: absent)
     outcomes_by: dict[str, list[str]] = field(default_factory=dict)  # name -> outcome per variant ('' absent)
     units: dict[str, str] = field(default_factory=dict)
+    limits: dict[str, tuple] = field(default_factory=dict)         # name -> (low, high), None: none
     errors: dict[int, str] = field(default_factory=dict)
 
     @property
@@ -123,7 +124,7 @@ def _run_variant(run_one, ens: Ensemble, cfg: RigConfig, row: np.ndarray, index:
         return FAIL, [], f"start-up failed: {exc}"
     except InputError as exc:          # a variant rig.yaml refuses
         return ERROR, [], str(exc)
-    return res.outcome, [(m.name, float(m.value), m.units, m.outcome) for m in res.measurements], None
+    return res.outcome, [(m.name, float(m.value), m.units, m.outcome, m.low, m.high) for m in res.measurements], None
 
 
 def run_ensemble(ens: Ensemble, cfg: RigConfig, run_one, workers: int = 1, progress=None) -> EnsembleResult:
@@ -149,11 +150,12 @@ def run_ensemble(ens: Ensemble, cfg: RigConfig, run_one, workers: int = 1, progr
         if err:
             out.errors[i] = err
         # the whole verdict as a measurement of its own (1 PASS, 0 not), so that its drivers are found too
-        for name, value, units, outcome in [(VERDICT, float(verdict == PASS), "1", verdict)] + ms:
+        for name, value, units, outcome, low, high in [(VERDICT, float(verdict == PASS), "1", verdict, 1.0, 1.0)] + ms:
             if name not in out.values:
                 out.values[name] = np.full(len(sample), np.nan)
                 out.outcomes_by[name] = [""] * len(sample)
                 out.units[name] = units
+                out.limits[name] = (low, high)
             out.values[name][i] = value
             out.outcomes_by[name][i] = outcome
     return out

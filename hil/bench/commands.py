@@ -89,8 +89,8 @@ def add_ensemble_options(p: argparse.ArgumentParser) -> None:
 
 def _ensemble(args, run_one) -> int:
     """Run ``run_one`` on every variant of ``args.ensemble``; print and write the ensemble's verdict."""
-    import json
     from hil.acceptance.ensemble import render, run_ensemble
+    from hil.report.ensemble import write_ensemble_report
     from hil.progress import ProgressBar
     from hil.rig.config import load_rig_config
     from hil.rig.variation import load_ensemble
@@ -106,15 +106,15 @@ def _ensemble(args, run_one) -> int:
         return _fail(str(exc))
     out = Path(args.report)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "ensemble.json").write_text(json.dumps(result.to_json(), indent=1, allow_nan=True))
     print(render(result))
-    worst = result.worst()
+    worst, rig, rerun = result.worst(), None, None
     if worst is not None:
         rig = ens.write_rig(cfg, result.sample[worst], worst, out / "worst_variant_rig.yaml")
         again = _without_options(sys.argv[1:], ("--ensemble", "--workers", "--rig", "--report"))
-        print(f"worst variant {worst}: {rig}; re-run it alone: hil {' '.join(again)} --rig {rig} "
-              f"--report {out / 'worst'}")
-    print(f"report: {out / 'ensemble.json'}")
+        rerun = f"hil {' '.join(again)} --rig {rig} --report {out / 'worst'}"
+        print(f"worst variant {worst}: {rig}; re-run it alone: {rerun}")
+    files = write_ensemble_report(result, out, rig, rerun)
+    print(f"report: {files[-1]}")
     return EXIT_PASS if all(o == "PASS" for o in result.outcomes) else EXIT_FAIL
 
 

@@ -7,6 +7,7 @@ range across the CMAX's supply_min must fail exactly the variants below it.
 from __future__ import annotations
 
 import functools
+import re
 import subprocess
 import sys
 import textwrap
@@ -92,6 +93,10 @@ def test_the_command_prints_the_share_writes_the_json_and_exits_1_unless_every_v
     assert r.returncode == 1 and ("ENSEMBLE VERDICT: PASS on 1 of 4" in r.stdout or
         "ENSEMBLE VERDICT: PASS on 2 of 4" in r.stdout), r.stdout + r.stderr
     assert (tmp_path / "out" / "ensemble.json").exists()
+    page = (tmp_path / "out" / "index.html").read_text()
+    assert "PASS on" in page and "worst_variant_rig.yaml" in page and "axis.supply_pressure" in page
+    # the verdict is its own row; a failing judged measurement (the start-up ones have none) may add a histogram
+    assert all((tmp_path / "out" / m).exists() for m in re.findall(r"src='([^']+\.png)'", page))
     # the worst variant, written out, fails alone as it did in the ensemble
     worst = tmp_path / "out" / "worst_variant_rig.yaml"
     assert f"--rig {worst}" in r.stdout
