@@ -15,6 +15,7 @@ COMMAND_MODULES = [
     "hil.bench.safe_status",
     "hil.campaign.commands",
     "hil.tuning.commands",
+    "hil.calibration.commands",
 ]
 
 

@@ -132,17 +132,20 @@ class Ensemble:
             raise VariationError(f"{self.path}: variant {index}: {exc}") from None
         return out
 
-    def write_rig(self, cfg: RigConfig, row: np.ndarray, index: int, out: str | Path) -> Path:
+    def write_rig(self, cfg: RigConfig, row: np.ndarray, index: int, out: str | Path,
+                  notes: dict[str, str] | None = None, header: str | None = None) -> Path:
         """Write variant ``index`` as a rig.yaml (``cfg``'s file with the varied values replaced, each
-        source saying so), so that it re-runs as a plain `hil lap` / `hil step-test --rig`. Values go
-        through the YAML's units, so the re-run equals the variant to the last digits, not bit for bit."""
+        source saying so, or saying ``notes[label]``), so that it re-runs as a plain `hil lap` /
+        `hil step-test --rig`. Values go through the YAML's units, so the re-run equals the variant
+        to the last digits, not bit for bit."""
         import yaml
         variant = self.rig(cfg, row, index)
         data = read_yaml(cfg.path, VariationError)
-        note = f" [ensemble {Path(self.path).name}, variant {index}]"
+        default = f" [ensemble {Path(self.path).name}, variant {index}]"
         per = data.setdefault("per_axis", {}) or {}
         data["per_axis"] = per
         for p in self.parameters:
+            note = (notes or {}).get(p.label, default)
             for key in p.keys:
                 where, *rest = key.split(".")
                 if where == "axis":
@@ -161,7 +164,7 @@ class Ensemble:
                     value = list(case.cg_m) if name in _CG else getattr(case, _FIELD[name])
                     sec[field_key] = dict(sec[field_key], value=value, source=str(sec[field_key]["source"]) + note)
         out = Path(out)
-        out.write_text(f"# {cfg.path} as variant {index} of the ensemble {self.path}\n"
+        out.write_text((header or f"# {cfg.path} as variant {index} of the ensemble {self.path}") + "\n"
                        + yaml.safe_dump(data, sort_keys=False, width=1000))
         return out
 

@@ -87,8 +87,9 @@ LAYERS = (
     ("acceptance", ("hil.acceptance",)),
     ("report", ("hil.report",)),
     ("studies", ("hil.studies",)),
+    ("calibration", ("hil.calibration",)),
     ("commands", ("hil.cli", "hil.cueing.commands", "hil.bench.commands", "hil.bench.realtime",
-                  "hil.bench.safe_status")),
+                  "hil.bench.safe_status", "hil.calibration.commands")),
     ("campaign", ("hil.campaign",)),
     ("tuning", ("hil.tuning",)),
     ("api", ("hil", "hil.api")),      # the package itself is the scripting surface (lazy names)

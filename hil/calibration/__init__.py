@@ -1,0 +1,1 @@
+"""Identify a rig from its recorded traces (`hil calibrate`, issue 21)."""

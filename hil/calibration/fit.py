@@ -1,0 +1,215 @@
+"""Identify a rig's parameters from its traces: the simulated actual fitted to the recorded one.
+
+Method (issue 21): every evaluation replays each trace's commanded strokes on a variant of the
+rig (hil.calibration.replay) and takes the simulated minus the recorded actual stroke, every
+``SAMPLE_S``, as the residual; ``scipy.optimize.differential_evolution`` (inside the prior
+ranges, a Sobol initial population, each generation's replays in ``workers`` processes)
+minimises its sum of squares. Why not a gradient method: the seals' stick-slip, the valve overlap
+and the 1 mm frame quantum make the cost rough at small scales, and least_squares (tried first)
+stopped on its step tolerance after two iterations, far from the truth. At the optimum a
+forward-difference Jacobian (``STEP`` of each prior range) gives the uncertainty.
+
+Uncertainty (a Laplace approximation): the covariance ``s^2 (J^T J)^-1`` with ``s^2`` the residual
+variance, inflated by ``(1 + rho) / (1 - rho)`` for the residuals' lag-1 autocorrelation ``rho``
+(samples 20 ms apart are not independent), plus the spread of the optimiser's last population in
+quadrature (its own resolution), and the 95 % interval +-1.96 sigma, clipped to the prior,
+widened to every evaluated point whose cost an F test at 95 % (with the effective number of
+samples) cannot tell from the best one's: a rough cost has no reliable curvature. A
+parameter whose interval covers more than half of its prior range is reported as not identified
+by these traces (a flat direction), with no number.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from hil.calibration.replay import replay
+from hil.calibration.trace import Trace
+from hil.rig.config import RigConfig
+from hil.rig.variation import Ensemble, VariationError
+
+SAMPLE_S = 0.02
+STEP = 0.02
+#: the simulated stroke of a variant that never starts up (far from any trace) [mm]
+FAILED_MM = 500.0
+#: differential evolution's population per parameter
+POPSIZE = 8
+Z95 = 1.959964
+#: a parameter is identified when its 95 % interval is narrower than this share of its prior range
+IDENTIFIED_SHARE = 0.5
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """One parameter: its prior range, the fitted value and 95 % interval (file units or factor)."""
+
+    label: str
+    unit: str | None
+    prior: tuple[float, float]
+    value: float
+    low: float
+    high: float
+    identified: bool
+
+
+@dataclass
+class Calibration:
+    """The fit: the estimates, their correlations, the residual per trace before and after, the cost."""
+
+    estimates: list[Estimate]
+    correlation: np.ndarray
+    rms_before_mm: list[float]
+    rms_after_mm: list[float]
+    evaluations: int
+    wall_s: float
+    autocorrelation: float
+
+    def to_json(self) -> dict:
+        return {"estimates": [dataclasses.asdict(e) for e in self.estimates],
+                "correlation": np.round(self.correlation, 4).tolist(), "rms_before_mm": self.rms_before_mm,
+                "rms_after_mm": self.rms_after_mm, "evaluations": self.evaluations, "wall_s": self.wall_s,
+                "residual_autocorrelation": self.autocorrelation}
+
+
+def bounds_of(ens: Ensemble) -> tuple[np.ndarray, np.ndarray]:
+    """The prior ranges of a parameters file (uniform and scale distributions only)."""
+    lo, hi = [], []
+    for p in ens.parameters:
+        if p.kind not in ("uniform", "scale"):
+            raise VariationError(ens.path, f"vary.{p.label}", f"a calibration prior is a range: give uniform or "
+                                 f"scale, not {p.kind}")
+        if not p.args[0] < p.args[1]:
+            raise VariationError(ens.path, f"vary.{p.label}", "a calibration prior needs low < high")
+        lo.append(p.args[0])
+        hi.append(p.args[1])
+    return np.array(lo), np.array(hi)
+
+
+def _samples(trace: Trace) -> np.ndarray:
+    """Rows of the trace SAMPLE_S apart (the residual's samples)."""
+    grid = np.arange(0.0, trace.duration_s, SAMPLE_S)
+    return np.unique(np.clip(np.searchsorted(trace.t_s, grid), 0, trace.t_s.size - 1))
+
+
+def residuals(x: np.ndarray, ens: Ensemble, cfg: RigConfig, traces: list[Trace], load: str) -> np.ndarray:
+    """Simulated minus recorded actual [mm] of every trace at its samples, for parameter values x."""
+    from hil.bench.lockstep import StartupError
+    variant = ens.rig(cfg, np.asarray(x, float), 0)
+    out = []
+    for tr in traces:
+        rows = _samples(tr)
+        try:
+            sim = replay(variant, tr, load)[rows]
+        except StartupError:       # a variant that never starts up is as far off as a rig can be
+            sim = np.full((rows.size, 3), FAILED_MM)
+        out.append((sim - tr.actual_mm[rows]).ravel())
+    return np.concatenate(out)
+
+
+def _lag1(r: np.ndarray, traces: list[Trace]) -> float:
+    """The residuals' lag-1 autocorrelation along time (each axis of each trace a series), in [0, 0.99]."""
+    num = den = 0.0
+    i = 0
+    for tr in traces:
+        n = _samples(tr).size
+        block = r[i:i + 3 * n].reshape(n, 3)
+        i += 3 * n
+        for k in range(3):
+            x = block[:, k] - block[:, k].mean()
+            num += float(x[:-1] @ x[1:])
+            den += float(x @ x)
+    return min(max(num / den if den > 0 else 0.0, 0.0), 0.99)
+
+
+def _rms_per_trace(r: np.ndarray, traces: list[Trace]) -> list[float]:
+    out, i = [], 0
+    for tr in traces:
+        n = 3 * _samples(tr).size
+        out.append(float(np.sqrt(np.mean(r[i:i + n] ** 2))))
+        i += n
+    return out
+
+
+def calibrate(cfg: RigConfig, ens: Ensemble, traces: list[Trace], load: str = "empty", workers: int = 1,
+              max_iterations: int = 12, progress=None, seed: int = 0) -> Calibration:
+    """Fit the parameters of ``ens`` (their prior ranges) to ``traces``; see the module docstring.
+    ``max_iterations``: generations of the differential evolution."""
+    from scipy.optimize import differential_evolution
+    lo, hi = bounds_of(ens)
+    span = hi - lo
+    x0 = np.array([1.0 if p.kind == "scale" and lo[i] <= 1.0 <= hi[i] else 0.5 * (lo[i] + hi[i])
+                   for i, p in enumerate(ens.parameters)])
+    t0 = time.perf_counter()
+    count = [0]
+    pool = ProcessPoolExecutor(workers) if workers > 1 else None
+    seen: list[tuple[np.ndarray, float]] = []       # every evaluated point and its cost
+
+    def evaluate(xs: list[np.ndarray]) -> list[np.ndarray]:
+        n = len(xs)
+        if pool is not None and n > 1:
+            got = list(pool.map(residuals, xs, [ens] * n, [cfg] * n, [traces] * n, [load] * n))
+        else:
+            got = [residuals(x, ens, cfg, traces, load) for x in xs]
+        seen.extend((x, float(r @ r)) for x, r in zip(xs, got))
+        count[0] += n
+        if progress:
+            progress(count[0])
+        return got
+
+    def costs(xs) -> list[float]:
+        return [float(r @ r) for r in evaluate([np.asarray(x, float) for x in xs])]
+
+    def mapper(f, xs):             # differential_evolution's `workers`: one batch per generation
+        return costs(list(xs))
+
+    try:
+        r0 = evaluate([x0])[0]
+        sol = differential_evolution(lambda x: costs([x])[0], list(zip(lo, hi)), x0=x0, seed=seed,
+                                     popsize=POPSIZE, maxiter=max_iterations, tol=1e-6, polish=False,
+                                     updating="deferred", workers=mapper, init="sobol")
+        x = np.asarray(sol.x, float)
+        hs = np.where(x + STEP * span <= hi, STEP * span, -STEP * span)
+        rs = evaluate([x] + [x + np.eye(x.size)[i] * hs[i] for i in range(x.size)])
+        J = np.column_stack([(rs[i + 1] - rs[0]) / hs[i] for i in range(x.size)])
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    r = rs[0]
+    m, n = r.size, x.size
+    rho = _lag1(r, traces)
+    s2 = float(r @ r) / max(m - n, 1) * (1.0 + rho) / (1.0 - rho)
+    cov = s2 * np.linalg.pinv(J.T @ J)
+    # the optimiser's own resolution: the spread of its last population, added in quadrature
+    spread = np.std(sol.population, axis=0) * span if getattr(sol, "population", None) is not None else 0.0
+    sigma = np.sqrt(np.clip(np.diag(cov), 0.0, None) + spread ** 2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(np.sqrt(np.diag(cov)), np.sqrt(np.diag(cov)))
+    corr = np.where(np.isfinite(corr), corr, 0.0)
+    # and every evaluated point the data cannot tell from the best at 95 % (an F test on the cost with
+    # the effective number of samples): the interval is the hull of both, robust to a rough cost
+    from scipy.stats import f as f_dist
+    m_eff = max(m * (1.0 - rho) / (1.0 + rho), n + 2.0)
+    best = float(r @ r)
+    limit = best * (1.0 + n / (m_eff - n) * float(f_dist.ppf(0.95, n, m_eff - n)))
+    near = np.array([p for p, c in seen if c <= limit] + [x])
+    est = []
+    for i, p in enumerate(ens.parameters):
+        a, b = max(lo[i], x[i] - Z95 * sigma[i]), min(hi[i], x[i] + Z95 * sigma[i])
+        a, b = min(a, float(near[:, i].min())), max(b, float(near[:, i].max()))
+        flat = not math.isfinite(sigma[i]) or (b - a) > IDENTIFIED_SHARE * span[i] or not np.any(J[:, i])
+        est.append(Estimate(p.label, p.unit, (float(lo[i]), float(hi[i])), float(x[i]), float(a), float(b),
+                            not flat))
+    return Calibration(est, corr, _rms_per_trace(r0, traces), _rms_per_trace(r, traces), count[0],
+                       time.perf_counter() - t0, rho)
+
+
+def identified_rig_notes(cal: Calibration, traces: list[Trace]) -> dict[str, str]:
+    """The source note of each identified parameter in the written rig.yaml."""
+    names = ", ".join(t.name for t in traces)
+    return {e.label: f" [identified from {names}: {e.value:.4g} ({e.low:.4g}..{e.high:.4g} at 95 %)"
+                     f"{' ' + e.unit if e.unit else ' x'}]" for e in cal.estimates if e.identified}
