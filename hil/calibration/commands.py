@@ -80,9 +80,9 @@ def cmd_calibrate(args) -> int:
         if not out.parent.is_dir():
             raise InputError(f"--out {out}: no such directory {out.parent}")
         expected = (args.iterations + 1) * POPSIZE * len(ens.parameters) + len(ens.parameters) + 2
-        with ProgressBar(1.0, "calibrate", unit="") as bar:
+        with ProgressBar(100, "calibrate", unit="%") as bar:
             cal = calibrate(cfg, ens, traces, args.load, args.workers, args.iterations,
-                            progress=lambda n: bar.update(min(1.0, n / expected)))
+                            progress=lambda n: bar.update(min(100.0, 100.0 * n / expected)))
     except InputError as exc:
         return _fail(str(exc))
     known = [e for e in cal.estimates if e.identified]
