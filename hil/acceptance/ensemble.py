@@ -90,8 +90,9 @@ class EnsembleResult:
 
     def worst(self) -> int | None:
         """The variant that FAILs the most judged measurements (a start-up failure counts as all of
-        them; ties: the first); None if every variant PASSes."""
-        failing = [i for i, o in enumerate(self.outcomes) if o != PASS]
+        them; ties: the first); None if no variant FAILs (an ERROR variant, one rig.yaml refuses, is
+        never the worst: it has no rig to write)."""
+        failing = [i for i, o in enumerate(self.outcomes) if o == FAIL]      # an ERROR variant has no rig
         if not failing:
             return None
         n_judged = len(self.values)

@@ -72,7 +72,7 @@ def add_cmax_option(p: argparse.ArgumentParser) -> None:
     """--cmax KEY=VALUE: what a user enters on the three CMAX (rig.yaml units); the CMAX recomputes its gains."""
     p.add_argument("--cmax", action="append", default=None, metavar="KEY=VALUE",
                    help="a CMAX entry for all three axes, in rig.yaml's units, e.g. load_mass=52 (kg), "
-                   "supply_parameter=4 (bar, PNU 1141), fitting_angle=90 (deg), gain_factor=150 or "
+                   "supply_parameter=4 (bar, PNU 1141), gain_factor=150 or "
                    "damping_factor=80 (%%, 100 = as computed); the CMAX computes its gains from them "
                    "(hil/control/cmax_design.py). Repeat for several")
 
@@ -99,6 +99,7 @@ def _ensemble(args, run_one) -> int:
     try:
         check_report_dir(args.report)
         cfg = load_rig_config(args.rig).with_axis(**cmax_entries_of(args))
+        cfg.load_case(args.load)                     # bad input once, before any variant runs
         ens = load_ensemble(args.ensemble, cfg)
         with ProgressBar(100, f"ensemble {Path(args.ensemble).name} ({ens.variants} variants)", unit="%") as bar:
             result = run_ensemble(ens, cfg, run_one, args.workers, progress=lambda f: bar.update(100 * f))
@@ -109,7 +110,10 @@ def _ensemble(args, run_one) -> int:
     print(render(result))
     worst, rig, rerun = result.worst(), None, None
     if worst is not None:
-        rig = ens.write_rig(cfg, result.sample[worst], worst, out / "worst_variant_rig.yaml")
+        try:
+            rig = ens.write_rig(cfg, result.sample[worst], worst, out / "worst_variant_rig.yaml")
+        except (OSError, *input_errors()) as exc:
+            return _fail(f"the worst variant's rig.yaml: {exc}")
         again = _without_options(sys.argv[1:], ("--ensemble", "--workers", "--rig", "--report"))
         rerun = f"hil {' '.join(again)} --rig {rig} --report {out / 'worst'}"
         print(f"worst variant {worst}: {rig}; re-run it alone: {rerun}")
@@ -251,6 +255,8 @@ def cmd_step_test(args) -> int:
     if args.ensemble:
         import functools
         from hil.acceptance.ensemble import step_variant
+        if args.roll_limit_deg is not None:
+            return _fail("--roll-limit-deg is not taken with --ensemble: each variant is judged on the default")
         return _ensemble(args, functools.partial(step_variant, axes, args.from_mm, args.to_mm, args.load, args.control))
     codes = {}
     for k in axes:
@@ -289,8 +295,16 @@ def cmd_lap(args) -> int:
             return _fail(str(exc))
         if injected:
             return _fail("--ensemble runs every variant without fault injection: drop the fault options")
-        return _ensemble(args, functools.partial(lap_variant, str(resolve_lap(args.lap)), args.cueing, args.platform,
-                                                 args.load, args.control, args.duration, limits))
+        if args.program is not None:
+            return _fail("--program is not taken with --ensemble: each variant runs the platform's own program")
+        try:
+            from hil.telemetry.laps import load_lap
+            lap = str(resolve_lap(args.lap))
+            load_lap(lap)                            # a bad lap is one line, before any variant runs
+        except input_errors() as exc:
+            return _fail(str(exc))
+        return _ensemble(args, functools.partial(lap_variant, lap, args.cueing, args.platform, args.load,
+                                                 args.control, args.duration, limits))
     return _acceptance(lambda: run_lap(args.lap, args.cueing, args.platform, args.rig, args.program,
                                        faults_from(args), args.load, args.duration, control=args.control,
                                        axis_overrides=cmax_entries(args.cmax), limits=limits),

@@ -54,6 +54,7 @@ def cmd_calibrate(args) -> int:
     """Fit, write the identified rig.yaml and the report, print the estimates."""
     from plc_emulator.input_error import InputError
     from hil.bench.commands import check_report_dir
+    from hil.bench.lockstep import StartupError
     from hil.calibration.fit import POPSIZE, calibrate, identified_rig_notes
     from hil.calibration.trace import load_trace
     from hil.progress import ProgressBar
@@ -83,17 +84,17 @@ def cmd_calibrate(args) -> int:
         with ProgressBar(100, "calibrate", unit="%") as bar:
             cal = calibrate(cfg, ens, traces, args.load, args.workers, args.iterations,
                             progress=lambda n: bar.update(min(100.0, 100.0 * n / expected)))
-    except InputError as exc:
+        known = [e for e in cal.estimates if e.identified]
+        sub = dataclasses.replace(ens, parameters=tuple(p for p in ens.parameters
+                                                        if p.label in {e.label for e in known}))
+        header = f"# {cfg.path} with the parameters identified from {', '.join(t.path for t in traces)} (hil calibrate)"
+        sub.write_rig(cfg, np.array([e.value for e in known]), 0, out, identified_rig_notes(cal, traces), header)
+        fitted = load_rig_config(out)
+        report = {"traces": [t.path for t in traces], "params": ens.path, "load": args.load, "rig": str(out),
+                  **cal.to_json(), "fit": validation(fitted, traces, args.load),
+                  "validation": validation(fitted, checks, args.load)}
+    except (InputError, OSError, StartupError) as exc:
         return _fail(str(exc))
-    known = [e for e in cal.estimates if e.identified]
-    sub = dataclasses.replace(ens, parameters=tuple(p for p in ens.parameters if p.label in {e.label for e in known}))
-    row = np.array([e.value for e in known])
-    header = f"# {cfg.path} with the parameters identified from {', '.join(t.path for t in traces)} (hil calibrate)"
-    sub.write_rig(cfg, row, 0, out, identified_rig_notes(cal, traces), header)
-    fitted = load_rig_config(out)
-    report = {"traces": [t.path for t in traces], "params": ens.path, "load": args.load, "rig": str(out),
-              **cal.to_json(), "fit": validation(fitted, traces, args.load),
-              "validation": validation(fitted, checks, args.load)}
     rep = Path(args.report)
     rep.mkdir(parents=True, exist_ok=True)
     (rep / "calibration.json").write_text(json.dumps(report, indent=1, allow_nan=True))
@@ -119,10 +120,10 @@ def register(sub) -> None:
     p = sub.add_parser("calibrate", help="identify a rig's parameters from its recorded traces",
                        description="Replay each trace's commanded strokes on the virtual rig and fit the chosen "
                        "parameters (their prior ranges from --params) so that the simulated actual strokes match the "
-                       "recorded ones (scipy least_squares); write a rig.yaml with the identified values and their "
-                       "95 %% intervals as sources, and report the fit and the validation on --validate traces. A "
-                       "trace is a CSV with columns t_s, a1..a3.stroke_cmd_mm and a1..a3.actual_mm [s, mm], or a "
-                       "recording.npz of hil bench / lap / step-test.")
+                       "recorded ones (scipy differential_evolution); write a rig.yaml with the identified values "
+                       "and their 95 %% intervals as sources, and report the fit and the validation on --validate "
+                       "traces. A trace is a CSV with columns t_s, a1..a3.stroke_cmd_mm and a1..a3.actual_mm [s, mm], "
+                       "or a recording.npz of hil bench / lap / step-test, from its first lap frame on.")
     p.add_argument("traces", nargs="*", metavar="TRACE", help="traces to fit")
     p.add_argument("--out", default=None, metavar="RIG_YAML", help="where the identified rig.yaml goes (required)")
     p.add_argument("--plan", default=None, metavar="FILE",

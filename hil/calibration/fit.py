@@ -90,6 +90,27 @@ def bounds_of(ens: Ensemble) -> tuple[np.ndarray, np.ndarray]:
     return np.array(lo), np.array(hi)
 
 
+def base_values(ens: Ensemble, cfg: RigConfig) -> np.ndarray:
+    """The parameters' values on the rig as given (file units; a scale is 1): where the fit starts
+    and what the residual "before" is of."""
+    from hil.rig.config import AXIS, UNIT_TO_SI
+    from hil.rig.variation import LOAD_KEYS, _CG, _FIELD
+    out = []
+    for p in ens.parameters:
+        if p.kind == "scale":
+            out.append(1.0)
+            continue
+        where, *rest = p.keys[0].split(".")
+        if where == "axis":
+            axis = 0 if len(rest) == 1 else int(rest[0]) - 1
+            out.append(cfg.axes[axis][rest[-1]] / UNIT_TO_SI[AXIS[rest[-1]][0]])
+        else:
+            case = cfg.load_case(rest[0])
+            si = case.cg_m[_CG[rest[1]]] if rest[1] in _CG else getattr(case, _FIELD[rest[1]])
+            out.append(si / UNIT_TO_SI[LOAD_KEYS[rest[1]][0]])
+    return np.array(out, dtype=float)
+
+
 def _samples(trace: Trace) -> np.ndarray:
     """Rows of the trace SAMPLE_S apart (the residual's samples)."""
     grid = np.arange(0.0, trace.duration_s, SAMPLE_S)
@@ -142,8 +163,7 @@ def calibrate(cfg: RigConfig, ens: Ensemble, traces: list[Trace], load: str = "e
     from scipy.optimize import differential_evolution
     lo, hi = bounds_of(ens)
     span = hi - lo
-    x0 = np.array([1.0 if p.kind == "scale" and lo[i] <= 1.0 <= hi[i] else 0.5 * (lo[i] + hi[i])
-                   for i, p in enumerate(ens.parameters)])
+    x0 = np.clip(base_values(ens, cfg), lo, hi)
     t0 = time.perf_counter()
     count = [0]
     pool = ProcessPoolExecutor(workers) if workers > 1 else None
@@ -185,7 +205,8 @@ def calibrate(cfg: RigConfig, ens: Ensemble, traces: list[Trace], load: str = "e
     s2 = float(r @ r) / max(m - n, 1) * (1.0 + rho) / (1.0 - rho)
     cov = s2 * np.linalg.pinv(J.T @ J)
     # the optimiser's own resolution: the spread of its last population, added in quadrature
-    spread = np.std(sol.population, axis=0) * span if getattr(sol, "population", None) is not None else 0.0
+    # (scipy gives the population in the parameters' own units, not scaled to 0..1)
+    spread = np.std(sol.population, axis=0) if getattr(sol, "population", None) is not None else 0.0
     sigma = np.sqrt(np.clip(np.diag(cov), 0.0, None) + spread ** 2)
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(np.sqrt(np.diag(cov)), np.sqrt(np.diag(cov)))

@@ -386,6 +386,9 @@ def _cmax(r: _Reader, doc: dict, rig_path: str) -> list:
             rig.with_axis(**cmax_entries([f"{k}={v!r}" for k, v in values.items()]))   # the CMAX computes for them
         except InputError as exc:
             raise r.error(key, str(exc)) from None
+        twin = next((n for n, v in out if v == values), None)
+        if twin is not None:
+            raise r.error(key, f"the same entries as cmax.{twin}: one cell each, give one of them other entries")
         out.append((name, values))
     return out
 

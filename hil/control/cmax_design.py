@@ -43,8 +43,9 @@ REFERENCE_ENV = {"p_atm": 1.013 * 1e5, "gravity": 9.81}
 P_REF = 1e5
 #: the rig.yaml gains the computation scales, and by which of the plant's figures
 GAINS = ("gain_position", "gain_velocity", "gain_acceleration", "feedforward_velocity", "feedforward_acceleration")
-#: what a user enters on the CMAX (rig.yaml units): the study and `--cmax` vary these
-ENTRIES = ("load_mass", "supply_parameter", "fitting_angle", "gain_factor", "damping_factor")
+#: what a user enters on the CMAX that `--cmax` may change (rig.yaml units). The fitting position is
+#: entered too, but it is also how the cylinder is mounted (gravity on the piston): it stays rig.yaml's
+ENTRIES = ("load_mass", "supply_parameter", "gain_factor", "damping_factor")
 
 
 class CmaxEntryError(InputError):
@@ -66,7 +67,8 @@ def operating_point(a: dict, env: dict) -> tuple[float, float]:
     load = weight + p_atm * (a1 - a2)
     p1 = (load + (p_s + p_atm) * a2) / (a1 + a2)
     if not p_atm < p1 < p_s:
-        holds = p_s * a1 - p_atm * a2 - p_atm * (a1 - a2)
+        # a standing load needs the piston side near supply, a hanging one the rod side
+        holds = (p_s * a1 - p_atm * a2 - p_atm * (a1 - a2)) if weight >= 0 else (p_s - p_atm) * a2
         raise CmaxEntryError(
             f"load_mass: {a['load_mass']:g} kg (+ {a['moving_mass']:g} kg piston) at fitting_angle "
             f"{a['fitting_angle']:g} deg needs {weight:.0f} N; "

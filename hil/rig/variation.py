@@ -237,8 +237,10 @@ def _parameter(path: str, label, body, cfg: RigConfig) -> Parameter:
         raise err(f"{key}.{kind}", f"low {a:g} above high {b:g}")
     if kind == "scale" and a <= 0:
         raise err(f"{key}.scale", "factors must be > 0")
-    if kind in ("normal", "lognormal") and not b >= 0:
-        raise err(f"{key}.{kind}", "the spread must be >= 0")
+    if kind == "normal" and not b > 0:
+        raise err(f"{key}.normal", "the standard deviation must be > 0 (a fixed value: values: [x])")
+    if kind == "lognormal" and not b >= 0:
+        raise err(f"{key}.lognormal", "the spread must be >= 0")
     if kind == "lognormal" and not a > 0:
         raise err(f"{key}.lognormal", "the median must be > 0")
     return Parameter(label, keys, kind, (a, b), unit, str(body["source"]))

@@ -72,8 +72,8 @@ def test_the_fit_moves_towards_the_hidden_rig_and_writes_a_rig_every_command_tak
 
 
 @pytest.mark.xfail(strict=True, reason="issue 21 goal not met yet: on the hidden rig the fitted rig tracks the "
-                   "validation sine 0.70 mm p95 (goal 0.5 mm); the valve overlap and the dead volume are not "
-                   "identified by the 20 s plan, and the seals' stick-slip makes the cost rough")
+                   "validation sine 0.74 mm p95 (goal 0.5 mm): supply, friction and overlap are identified, "
+                   "the dead volume is not (x1.02 against the hidden x0.9), and the sine depends on it")
 def test_issue_21_goal_truth_inside_the_intervals_and_validation_within_half_a_millimetre(hidden_fit):
     rep, _, _ = hidden_fit
     known = [(e, x) for e, x in zip(rep["estimates"], HIDDEN) if e["identified"]]

@@ -51,19 +51,34 @@ def test_a_variant_run_alone_gives_what_the_ensemble_recorded_for_it(tmp_path, r
     assert np.ptp(res.values["a1.final_error_mm"]) > 0.01
 
 
-def test_zero_width_ranges_give_identical_verdicts_and_an_unread_parameter_drives_nothing(tmp_path, repo):
+def test_zero_width_ranges_give_identical_verdicts(tmp_path, repo):
     cfg = load_rig_config(repo / "fixtures/rig.yaml")
     ens = _ensemble(tmp_path, """\
         variants: 3
         vary:
           axis.supply_pressure: {uniform: [3.0, 3.0], unit: bar, source: test}
-          load_cases.driver.mass: {uniform: [135, 185], unit: kg, source: "test: an empty step never reads it"}
         """, cfg)
     res = run_ensemble(ens, cfg, STEP)
     assert len(set(res.outcomes)) == 1
     for name, v in res.values.items():
         assert np.all(v == v[0]), name
-        assert res.drivers(name) == [], name
+
+
+def test_an_unread_parameter_drives_nothing_while_a_read_one_does(tmp_path, repo):
+    cfg = load_rig_config(repo / "fixtures/rig.yaml")
+    ens = _ensemble(tmp_path, """\
+        variants: 12
+        seed: 4
+        vary:
+          axis.deadband: {uniform: [3.0, 5.5], unit: '%', source: "test: the final error moves with it"}
+          load_cases.driver.mass: {uniform: [135, 185], unit: kg, source: "test: an empty step never reads it"}
+        """, cfg)
+    res = run_ensemble(ens, cfg, STEP, workers=2)
+    moving = [name for name, v in res.values.items() if np.ptp(v[np.isfinite(v)]) > 0]
+    assert "a1.final_error_mm" in moving
+    assert [label for label, _ in res.drivers("a1.final_error_mm")] == ["axis.deadband"]
+    for name in moving:
+        assert "load_cases.driver.mass" not in [label for label, _ in res.drivers(name)], name
 
 
 def test_a_supply_range_across_supply_min_fails_the_variants_below_it(tmp_path, repo):

@@ -1,9 +1,12 @@
 """The CMAX computes its gains from what a user enters (hil.control.cmax_design), as the real one does."""
 from __future__ import annotations
 
+import math
+
 import pytest
 
-from hil.control.cmax_design import ENTRIES, GAINS, REFERENCE, REFERENCE_ENV, CmaxEntryError, designed_gains
+from hil.control.cmax_design import (ENTRIES, GAINS, REFERENCE, REFERENCE_ENV, CmaxEntryError, designed_gains,
+                                     operating_point)
 from hil.plant.axis import param_row
 from hil.plant import layout as L
 from hil.rig.config import CMAX_ENTRIES, DESIGNED, RigConfigError, cmax_entries, load_rig_config
@@ -34,11 +37,11 @@ def test_a_heavier_entered_mass_slows_the_position_gain_and_raises_the_accelerat
     assert heavy["gain_position"] < light["gain_position"]
     assert heavy["gain_acceleration"] > light["gain_acceleration"]
     assert heavy["feedforward_acceleration"] > light["feedforward_acceleration"]
-    # the pneumatic frequency falls about as 1 / sqrt(mass): Kp x Ka is the same up to the valve gain's change
-    kpka = lambda g: g["gain_position"] * g["gain_acceleration"]  # noqa: E731
-    ratio = kpka(heavy) / kpka(light)
-    vel = heavy["gain_velocity"] / light["gain_velocity"]
-    assert ratio == pytest.approx(vel ** 2, rel=1e-12)
+    # the pneumatic frequency falls about as 1 / sqrt(mass) (the stiffness moves a little with the
+    # chamber pressures that carry the heavier load): within 10 % of sqrt(26.5 / 53.5)
+    w_light, _ = operating_point(AXIS, CFG.environment)
+    w_heavy, _ = operating_point(dict(AXIS, load_mass=52.0), CFG.environment)
+    assert w_heavy / w_light == pytest.approx(math.sqrt(26.5 / 53.5), rel=0.10)
 
 
 def test_a_higher_entered_supply_stiffens_the_axis_and_raises_the_position_gain():
@@ -81,6 +84,6 @@ def test_cmax_option_items_convert_to_si_and_bad_ones_name_the_item():
         "load_mass": 52.0, "gain_factor": 1.5, "supply_parameter": 4e5}
     assert set(CMAX_ENTRIES) == set(ENTRIES)
     for bad in ("mass=2", "load_mass", "load_mass=", "load_mass=x", "load_mass=inf", "supply_parameter=2.9",
-                "gain_factor=5"):
+                "gain_factor=5", "fitting_angle=0"):
         with pytest.raises(InputError, match=r"--cmax"):
             cmax_entries([bad])

@@ -87,6 +87,7 @@ def test_a_load_case_value_and_a_centre_of_gravity_coordinate(tmp_path):
     ("vary: {'axis.deadband,axis.stroke': {uniform: [3, 4], unit: '%', source: s}}\n",
      "vary.axis.deadband,axis.stroke", "different units"),
     ("vary: {axis.deadband: {normal: [3, x], unit: '%', source: s}}\n", "vary.axis.deadband.normal", "numbers"),
+    ("vary: {axis.deadband: {normal: [4, 0], unit: '%', source: s}}\n", "vary.axis.deadband.normal", "must be > 0"),
 ])
 def test_a_bad_ensemble_is_one_line_naming_file_and_key(tmp_path, body, key, words):
     p = _write(tmp_path, body)

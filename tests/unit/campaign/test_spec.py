@@ -143,6 +143,8 @@ def test_relative_files_are_relative_to_the_campaign_file(tmp_path):
     ("laps: [synthetic]\ncmax: {x: {gain_factor: 5}}\n", "cmax.x.gain_factor", "10..1000"),
     ("laps: [synthetic]\ncmax: {x: {load_mass: 120}}\n", "cmax.x", "the cylinder holds 935 N"),
     ("laps: [synthetic]\ncmax: {}\n", "cmax", "at least one"),
+    ("laps: [synthetic]\ncmax: {a: {load_mass: 52}, b: {load_mass: 52.0}}\n", "cmax.b", "the same entries as cmax.a"),
+    ("laps: [synthetic]\ncmax: {x: {fitting_angle: 0}}\n", "cmax.x.fitting_angle", "unknown CMAX entry"),
     ("kind: step\ncmax: {x: {supply_parameter: 2}}\n", "cmax.x.supply_parameter", "3..10"),
 ])
 def test_a_bad_campaign_is_one_line_naming_file_and_key(tmp_path, text, key, words):
