@@ -80,6 +80,9 @@ def plant(cfg: RigConfig, cell: Cell) -> tuple[RigConfig, LoadCase]:
     """(config, load case) of the cell's plant: each axis's value times the factor (a per-axis
     spread keeps its ratios), or the given SI value."""
     pc = cfg.with_axis(**cell.axis_values)
+    # the factors change the plant only: the CMAX's computed gains (designed_*, used while homing)
+    # stay those of the nominal rig, as the one platform design does, which is what a robustness
+    # run asks (an ensemble, hil.rig.variation, recomputes them instead: an identification run)
     for a in pc.axes:
         for k, f in cell.axis_factors.items():
             a[k] = a[k] * f
