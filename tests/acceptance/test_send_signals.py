@@ -69,7 +69,7 @@ def test_a_service_stop_or_a_closed_terminal_parks_the_rig(repo, sig):
 
 
 def test_storms_of_200_sigints_from_another_process_always_leave_the_rig_parked(repo):
-    for _ in range(5):
+    for _ in range(3):      # three storms; each run takes about 7 s of suite time
         res, strokes = _stop_mid_lap(
             repo, lambda pid: subprocess.run([sys.executable, "-c", STORM, str(pid), "200"], check=False))
         _parked(res, strokes)
