@@ -30,7 +30,7 @@ import numpy as np
 
 from hil.calibration.replay import replay
 from hil.calibration.trace import Trace
-from hil.rig.config import RigConfig
+from hil.rig.config import UNIT_TO_SI, RigConfig
 from hil.rig.variation import Ensemble, VariationError
 
 SAMPLE_S = 0.02
@@ -93,21 +93,10 @@ def bounds_of(ens: Ensemble) -> tuple[np.ndarray, np.ndarray]:
 def base_values(ens: Ensemble, cfg: RigConfig) -> np.ndarray:
     """The parameters' values on the rig as given (file units; a scale is 1): where the fit starts
     and what the residual "before" is of."""
-    from hil.rig.config import AXIS, UNIT_TO_SI
-    from hil.rig.variation import LOAD_KEYS, _CG, _FIELD
     out = []
     for p in ens.parameters:
-        if p.kind == "scale":
-            out.append(1.0)
-            continue
-        where, *rest = p.keys[0].split(".")
-        if where == "axis":
-            axis = 0 if len(rest) == 1 else int(rest[0]) - 1
-            out.append(cfg.axes[axis][rest[-1]] / UNIT_TO_SI[AXIS[rest[-1]][0]])
-        else:
-            case = cfg.load_case(rest[0])
-            si = case.cg_m[_CG[rest[1]]] if rest[1] in _CG else getattr(case, _FIELD[rest[1]])
-            out.append(si / UNIT_TO_SI[LOAD_KEYS[rest[1]][0]])
+        t = p.targets[0]
+        out.append(1.0 if p.kind == "scale" else t.values(cfg)[0] / UNIT_TO_SI[t.spec[0]])
     return np.array(out, dtype=float)
 
 

@@ -49,12 +49,54 @@ class VariationError(FileKeyError):
     """A bad ensemble file or a variant rig.yaml would refuse; names the file and the key."""
 
 
+_FIELD = {"mass": "mass_kg", "inertia_roll": "inertia_roll_kg_m2", "inertia_pitch": "inertia_pitch_kg_m2"}
+
+
+@dataclass(frozen=True)
+class Target:
+    """One rig.yaml value a parameter sets: key ``name`` of the axes ``axes`` (0-based), or of the
+    load case ``case``."""
+
+    key: str
+    name: str
+    axes: tuple[int, ...] = ()
+    case: str | None = None
+
+    @classmethod
+    def parse(cls, key: str, cfg: RigConfig) -> Target | None:
+        """The target ``axis.KEY``, ``axis.N.KEY`` or ``load_cases.CASE.KEY`` names; None if none."""
+        parts = key.split(".")
+        if parts[0] == "axis" and len(parts) in (2, 3) and parts[-1] in AXIS:
+            if len(parts) == 2:
+                return cls(key, parts[1], (0, 1, 2))
+            if parts[1] in ("1", "2", "3"):
+                return cls(key, parts[2], (int(parts[1]) - 1,))
+        if parts[0] == "load_cases" and len(parts) == 3 and parts[1] in cfg.load_cases and parts[2] in LOAD_KEYS:
+            return cls(key, parts[2], case=parts[1])
+        return None
+
+    @property
+    def spec(self) -> tuple:
+        """(unit, low, high) of the key as rig.yaml accepts it."""
+        return AXIS[self.name] if self.case is None else LOAD_KEYS[self.name]
+
+    def values(self, cfg: RigConfig) -> list[float]:
+        """The SI value on ``cfg``: one per axis, or the load case's one."""
+        if self.case is None:
+            return [cfg.axes[i][self.name] for i in self.axes]
+        return [self.case_value(cfg.load_cases[self.case])]
+
+    def case_value(self, case) -> float:
+        """The SI value of this load-case key on the LoadCase ``case``."""
+        return case.cg_m[_CG[self.name]] if self.name in _CG else getattr(case, _FIELD[self.name])
+
+
 @dataclass(frozen=True)
 class Parameter:
-    """One varied number: the keys it sets, its distribution and arguments, unit (None for scale)."""
+    """One varied number: the values it sets, its distribution and arguments, unit (None for scale)."""
 
     label: str
-    keys: tuple[str, ...]
+    targets: tuple[Target, ...]
     kind: str
     args: tuple
     unit: str | None
@@ -101,25 +143,20 @@ class Ensemble:
         out = cfg.with_axis()
         cases = dict(out.load_cases)
         for p, v in zip(self.parameters, row):
-            for key in p.keys:
-                where, *rest = key.split(".")
-                if where == "axis":
-                    axes = range(3) if len(rest) == 1 else [int(rest[0]) - 1]
-                    name = rest[-1]
-                    for i in axes:
-                        out.axes[i][name] = self._checked(key, index, out.axes[i][name], p, v, AXIS[name])
+            for t in p.targets:
+                if t.case is None:
+                    for i in t.axes:
+                        out.axes[i][t.name] = self._checked(t, index, out.axes[i][t.name], p, v)
+                    continue
+                case = cases[t.case]
+                si = self._checked(t, index, t.case_value(case), p, v)
+                if t.name in _CG:
+                    cg = list(case.cg_m)
+                    cg[_CG[t.name]] = si
+                    case = dataclasses.replace(case, cg_m=tuple(cg))
                 else:
-                    case_name, name = rest
-                    case = cases[case_name]
-                    now = case.cg_m[_CG[name]] if name in _CG else getattr(case, _FIELD[name])
-                    si = self._checked(key, index, now, p, v, LOAD_KEYS[name])
-                    if name in _CG:
-                        cg = list(case.cg_m)
-                        cg[_CG[name]] = si
-                        case = dataclasses.replace(case, cg_m=tuple(cg))
-                    else:
-                        case = dataclasses.replace(case, **{_FIELD[name]: si})
-                    cases[case_name] = case
+                    case = dataclasses.replace(case, **{_FIELD[t.name]: si})
+                cases[t.case] = case
         out.load_cases = cases
         try:
             for name, case in cases.items():
@@ -146,41 +183,34 @@ class Ensemble:
         data["per_axis"] = per
         for p in self.parameters:
             note = (notes or {}).get(p.label, default)
-            for key in p.keys:
-                where, *rest = key.split(".")
-                if where == "axis":
-                    name = rest[-1]
-                    unit = AXIS[name][0]
-                    axes = range(3) if len(rest) == 1 else [int(rest[0]) - 1]
-                    for i in axes:
-                        entry = dict(data["axis"][name], value=variant.axes[i][name] / UNIT_TO_SI[unit])
+            for t in p.targets:
+                if t.case is None:
+                    for i, si in zip(t.axes, t.values(variant)):
+                        entry = dict(data["axis"][t.name], value=si / UNIT_TO_SI[t.spec[0]])
                         entry["source"] = str(entry["source"]) + note
-                        per.setdefault(i + 1, {})[name] = entry
-                else:
-                    case_name, name = rest
-                    case = variant.load_cases[case_name]
-                    sec = data["load_cases"][case_name]
-                    field_key = "cg" if name in _CG else name
-                    value = list(case.cg_m) if name in _CG else getattr(case, _FIELD[name])
-                    sec[field_key] = dict(sec[field_key], value=value, source=str(sec[field_key]["source"]) + note)
+                        per.setdefault(i + 1, {})[t.name] = entry
+                    continue
+                case = variant.load_cases[t.case]
+                sec = data["load_cases"][t.case]
+                field_key = "cg" if t.name in _CG else t.name
+                value = list(case.cg_m) if t.name in _CG else t.case_value(case)
+                sec[field_key] = dict(sec[field_key], value=value, source=str(sec[field_key]["source"]) + note)
         out = Path(out)
         out.write_text((header or f"# {cfg.path} as variant {index} of the ensemble {self.path}") + "\n"
                        + yaml.safe_dump(data, sort_keys=False, width=1000))
         return out
 
-    def _checked(self, key: str, index: int, now: float, p: Parameter, v: float, spec: tuple) -> float:
-        """The SI value of ``p`` at ``v`` (a factor on ``now`` for a scale), inside rig.yaml's range ``spec``."""
-        unit, lo, hi = spec
+    def _checked(self, t: Target, index: int, now: float, p: Parameter, v: float) -> float:
+        """The SI value of ``p`` at ``v`` (a factor on ``now`` for a scale), inside rig.yaml's range for ``t``."""
+        unit, lo, hi = t.spec
         si = float(now * v if p.kind == "scale" else v * UNIT_TO_SI[unit])
         if not lo - 1e-12 <= si / UNIT_TO_SI[unit] <= hi + 1e-12:
-            raise self._error(key, f"variant {index}: {si / UNIT_TO_SI[unit]:g} {unit} outside [{lo:g}, {hi:g}] {unit}")
+            raise self._error(t.key, f"variant {index}: {si / UNIT_TO_SI[unit]:g} {unit} outside [{lo:g}, {hi:g}] "
+                              f"{unit}")
         return si
 
     def _error(self, key: str, message: str) -> VariationError:
         return VariationError(self.path, key, message)
-
-
-_FIELD = {"mass": "mass_kg", "inertia_roll": "inertia_roll_kg_m2", "inertia_pitch": "inertia_pitch_kg_m2"}
 
 
 def _parameter(path: str, label, body, cfg: RigConfig) -> Parameter:
@@ -200,17 +230,14 @@ def _parameter(path: str, label, body, cfg: RigConfig) -> Parameter:
     kind = kinds[0]
     if not str(body.get("source", "")).strip():
         raise err(f"{key}.source", "missing: say where the range comes from")
-    units = set()
+    targets = []
     for k in keys:
-        parts = k.split(".")
-        if parts[0] == "axis" and len(parts) in (2, 3) and parts[-1] in AXIS and (
-                len(parts) == 2 or parts[1] in ("1", "2", "3")):
-            units.add(AXIS[parts[-1]][0])
-        elif parts[0] == "load_cases" and len(parts) == 3 and parts[1] in cfg.load_cases and parts[2] in LOAD_KEYS:
-            units.add(LOAD_KEYS[parts[2]][0])
-        else:
+        t = Target.parse(k, cfg)
+        if t is None:
             raise err(key, f"{shown(k)} is not a rig.yaml value (axis.KEY, axis.N.KEY or load_cases.CASE."
                       f"{'/'.join(LOAD_KEYS)}; load cases: {', '.join(sorted(cfg.load_cases))})")
+        targets.append(t)
+    units = {t.spec[0] for t in targets}
     raw = body[kind]
     if kind == "scale":
         unit = None
@@ -229,7 +256,7 @@ def _parameter(path: str, label, body, cfg: RigConfig) -> Parameter:
     if kind == "values":
         if len(nums) > 1000:
             raise err(f"{key}.values", "at most 1000 values")
-        return Parameter(label, keys, kind, tuple(nums), unit, str(body["source"]))
+        return Parameter(label, tuple(targets), kind, tuple(nums), unit, str(body["source"]))
     if len(nums) != 2:
         raise err(f"{key}.{kind}", f"expected two numbers, got {shown(raw)}")
     a, b = nums
@@ -243,7 +270,7 @@ def _parameter(path: str, label, body, cfg: RigConfig) -> Parameter:
         raise err(f"{key}.lognormal", "the spread must be >= 0")
     if kind == "lognormal" and not a > 0:
         raise err(f"{key}.lognormal", "the median must be > 0")
-    return Parameter(label, keys, kind, (a, b), unit, str(body["source"]))
+    return Parameter(label, tuple(targets), kind, (a, b), unit, str(body["source"]))
 
 
 def load_ensemble(path: str | Path, cfg: RigConfig) -> Ensemble:
