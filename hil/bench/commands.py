@@ -240,7 +240,6 @@ def cmd_step_test(args) -> int:
     """Step-response acceptance of one axis (or of each in turn) through frames, the program and the axis."""
     from hil.acceptance.step import run_step
     from hil.bench.loop_select import select_loop
-    from hil.rig.config import cmax_entries
     select_loop(args.loop)
     lo, hi = STEP_WINDOW_MM
     for opt, v in (("--from", args.from_mm), ("--to", args.to_mm)):
@@ -263,7 +262,7 @@ def cmd_step_test(args) -> int:
         report = Path(args.report) / f"axis{k}" if len(axes) > 1 else args.report
         codes[k] = _acceptance(lambda k=k: run_step(k, args.from_mm, args.to_mm, args.rig, load=args.load,
                                                     control=args.control, roll_limit_deg=args.roll_limit_deg,
-                                                    axis_overrides=cmax_entries(args.cmax)),
+                                                    axis_overrides=cmax_entries_of(args)),
                                "step", report)
         if codes[k] == EXIT_BAD_INPUT:
             return EXIT_BAD_INPUT
@@ -278,7 +277,6 @@ def cmd_lap(args) -> int:
     from hil.acceptance.lap_run import run_lap   # numba and the cueing load only when a command runs
     from hil.bench.loop_select import select_loop
     from hil.acceptance.lap import TrackingLimits
-    from hil.rig.config import cmax_entries
     select_loop(args.loop)
     for opt, v in (("--lag-limit", args.lag_limit), ("--p95-limit", args.p95_limit)):
         if not (math.isfinite(v) and v > 0):
@@ -307,7 +305,7 @@ def cmd_lap(args) -> int:
                                                  args.control, args.duration, limits))
     return _acceptance(lambda: run_lap(args.lap, args.cueing, args.platform, args.rig, args.program,
                                        faults_from(args), args.load, args.duration, control=args.control,
-                                       axis_overrides=cmax_entries(args.cmax), limits=limits),
+                                       axis_overrides=cmax_entries_of(args), limits=limits),
                        "lap", args.report)
 
 

@@ -364,7 +364,7 @@ def _faults(r: _Reader, doc: dict) -> list:
 
 def _cmax(r: _Reader, doc: dict, rig_path: str) -> list:
     """Named CMAX settings (`--cmax` entries, rig.yaml units): ``{as_built: {}, heavy: {load_mass: 52}}``."""
-    from hil.rig.config import CMAX_ENTRIES, cmax_entries, load_rig_config
+    from hil.rig.config import CMAX_ENTRIES, cmax_si, load_rig_config
     sets = r.mapping("cmax", doc.get("cmax", {"as_built": {}}))
     if not sets:
         raise r.error("cmax", "must name at least one CMAX setting (e.g. as_built: {})")
@@ -383,7 +383,7 @@ def _cmax(r: _Reader, doc: dict, rig_path: str) -> list:
             unit, lo, hi = CMAX_ENTRIES[k]
             values[k] = r.number(f"{key}.{k}", v, lo, hi)
         try:
-            rig.with_axis(**cmax_entries([f"{k}={v!r}" for k, v in values.items()]))   # the CMAX computes for them
+            rig.with_axis(**cmax_si(values))      # the CMAX computes its gains for them
         except InputError as exc:
             raise r.error(key, str(exc)) from None
         twin = next((n for n, v in out if v == values), None)

@@ -133,6 +133,18 @@ def designed(a: dict[str, float], env: dict[str, float]) -> dict[str, float]:
 CMAX_ENTRIES = {k: AXIS[k] for k in ENTRIES}
 
 
+def cmax_si(values: dict[str, float]) -> dict[str, float]:
+    """SI axis values of CMAX entries given in rig.yaml's units (``{"load_mass": 52}``); InputError
+    names an entry that is not one, or a value outside its range."""
+    for key, value in values.items():
+        if key not in CMAX_ENTRIES:
+            raise InputError(f"{key}: not a CMAX entry (one of {', '.join(CMAX_ENTRIES)})")
+        unit, low, high = CMAX_ENTRIES[key]
+        if not low <= value <= high:
+            raise InputError(f"{key} must be a number in [{low:g}, {high:g}] {unit}, got {value:g}")
+    return {key: value * UNIT_TO_SI[CMAX_ENTRIES[key][0]] for key, value in values.items()}
+
+
 def cmax_entries(items: list[str] | None) -> dict[str, float]:
     """SI axis values from ``KEY=VALUE`` items (`--cmax`), each a CMAX entry in rig.yaml's units;
     InputError names the item, the entries there are and the range."""
@@ -142,14 +154,14 @@ def cmax_entries(items: list[str] | None) -> dict[str, float]:
         key = key.strip()
         if not sep or key not in CMAX_ENTRIES:
             raise InputError(f"--cmax {shown(item)}: expected KEY=VALUE with KEY one of {', '.join(CMAX_ENTRIES)}")
-        unit, low, high = CMAX_ENTRIES[key]
         try:
             value = float(text)
         except ValueError:
             value = math.nan
-        if not low <= value <= high:
-            raise InputError(f"--cmax {shown(item)}: {key} must be a number in [{low:g}, {high:g}] {unit}")
-        out[key] = value * UNIT_TO_SI[unit]
+        try:
+            out.update(cmax_si({key: value}))
+        except InputError as exc:
+            raise InputError(f"--cmax {shown(item)}: {exc}") from None
     return out
 
 

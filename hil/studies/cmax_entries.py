@@ -31,7 +31,7 @@ import numpy as np
 
 from hil.acceptance.lap_run import run_lap
 from hil.acceptance.step import run_step
-from hil.rig.config import cmax_entries, load_rig_config
+from hil.rig.config import cmax_si, load_rig_config
 from hil.rig.virtual_rig import DEFAULT_RIG
 from hil.studies.rear_pair import rear_motion
 from hil.studies.tool import tool_main
@@ -48,8 +48,8 @@ def _rate(cfg, load) -> str:
 
 
 def evaluate(rig_yaml: str, entries: dict[str, float]) -> dict:
-    """One setting (``entries``: `--cmax` items as {key: value in rig.yaml units}) -> its row."""
-    over = cmax_entries([f"{k}={v:g}" for k, v in entries.items()])
+    """One setting (``entries``: CMAX entries as {key: value in rig.yaml units}) -> its row."""
+    over = cmax_si(entries)
     cfg = load_rig_config(rig_yaml).with_axis(**over)
     row = {"entries": entries, "gains": cfg.cmax_summary()[0],
            "driver_rate": _rate(cfg, cfg.load_case("driver")), "empty_rate": _rate(cfg, cfg.load_case("empty"))}
@@ -112,7 +112,7 @@ def main(argv=None) -> None:
     settings = [{"load_mass": m, "gain_factor": g, "damping_factor": d}
                 for m, g, d in itertools.product(_cells(args.masses), _cells(args.gains), _cells(args.dampings))]
     for s in settings:       # bad input before any run
-        load_rig_config(args.rig).with_axis(**cmax_entries([f"{k}={v:g}" for k, v in s.items()]))
+        load_rig_config(args.rig).with_axis(**cmax_si(s))
     print("| load_mass [kg] | gain factor [%] | damping factor [%] | computed Kp / Kv / Ka | rear antiphase "
           "growth, driver [1/s] | same, empty [1/s] | steps 10->70 axes 1,2,3 | 3-DOF driver lap | lap's rear "
           "criterion | lap worst cmd p95 [mm] |")
