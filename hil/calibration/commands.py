@@ -10,14 +10,9 @@ from pathlib import Path
 import numpy as np
 
 import hil_fixtures
+from hil.bench.commands import EXIT_PASS, _fail
 
-EXIT_PASS, EXIT_BAD_INPUT = 0, 2
 DEFAULT_PARAMS = "calibrate_axes.yaml"
-
-
-def _fail(msg: str) -> int:
-    print(f"hil: error: {msg}", file=sys.stderr)
-    return EXIT_BAD_INPUT
 
 
 def validation(cfg, traces, load: str) -> list[dict]:

@@ -33,18 +33,15 @@ from hil.acceptance.lap_run import run_lap
 from hil.acceptance.step import run_step
 from hil.rig.config import cmax_si, load_rig_config
 from hil.rig.virtual_rig import DEFAULT_RIG
-from hil.studies.rear_pair import rear_motion
+from hil.studies.rear_pair import linear_rear_test
 from hil.studies.tool import tool_main
 
 LAP = "synthetic"
 
 
 def _rate(cfg, load) -> str:
-    try:
-        r = rear_motion(cfg, load, motion="step", amplitude_mm=1, friction=False)
-    except TimeoutError:
-        return "nosettle"
-    return f"{r.antiphase.rate_per_s:+.2f}"
+    r = linear_rear_test(cfg, load)
+    return "nosettle" if r is None else f"{r.antiphase.rate_per_s:+.2f}"
 
 
 def evaluate(rig_yaml: str, entries: dict[str, float]) -> dict:

@@ -31,7 +31,7 @@ from hil.acceptance.measurement import TestResult
 from hil.rig.config import RigConfig, load_rig_config
 from hil.rig.variation import load_ensemble
 from hil.rig.virtual_rig import DEFAULT_RIG
-from hil.studies.rear_pair import rear_motion
+from hil.studies.rear_pair import linear_rear_test
 from hil.studies.tool import tool_main
 
 SRC = "seed 6.2: each rear actuator tracked alone, the pair became unstable moving together (with a driver)"
@@ -40,9 +40,8 @@ SRC = "seed 6.2: each rear actuator tracked alone, the pair became unstable movi
 def rear_variant(load: str, unstable_expected: bool, cfg: RigConfig) -> TestResult:
     """The linear rear-pair test on one variant, judged on whether it gives the seed's verdict."""
     res = TestResult(f"rear pair, {load}: 1 mm antiphase step, rear seals frictionless")
-    try:
-        r = rear_motion(cfg, cfg.load_case(load), motion="step", amplitude_mm=1, friction=False)
-    except TimeoutError:     # the rig did not stand still at 70 mm first (a leg hums): no verdict of either kind
+    r = linear_rear_test(cfg, cfg.load_case(load))
+    if r is None:            # the rig did not stand still at 70 mm first (a leg hums): no verdict of either kind
         res.measure("rear.settled", 0.0, "1", 1.0, None, "the axes stand still at 70 mm before the step")
         return res
     want = 1.0 if unstable_expected else 0.0

@@ -94,6 +94,15 @@ def rear_motion(cfg: RigConfig, load: LoadCase, motion: str = "sine", amplitude_
                       float(m[1, 1] - m[1, 2]), float(np.abs(e[:, 0]).max()))
 
 
+def linear_rear_test(cfg: RigConfig, load: LoadCase) -> RearMotion | None:
+    """The linear test of loop and body: a 1 mm antiphase step of the rear pair, then held, with the
+    rear seals frictionless; None if the axes did not stand still at 70 mm first (a leg hums)."""
+    try:
+        return rear_motion(cfg, load, motion="step", amplitude_mm=1, friction=False)
+    except TimeoutError:
+        return None
+
+
 def _row(label: str, inertia: float, linear: RearMotion, sliding: RearMotion, steps: RearMotion) -> str:
     p = sliding.antiphase.error_p2p
     runs = (linear, sliding, steps)
