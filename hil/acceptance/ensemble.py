@@ -116,7 +116,8 @@ class EnsembleResult:
 
 
 def _run_variant(run_one, ens: Ensemble, cfg: RigConfig, row: np.ndarray, index: int):
-    """(outcome, [(name, value, units, outcome)], error) of one variant; a bad variant is an ERROR row."""
+    """(outcome, [(name, value, units, outcome, low, high)], error) of one variant; a variant rig.yaml
+    refuses is an ERROR row."""
     from plc_emulator.input_error import InputError
     from hil.bench.lockstep import StartupError
     try:
@@ -132,20 +133,16 @@ def run_ensemble(ens: Ensemble, cfg: RigConfig, run_one, workers: int = 1, progr
     """Run ``run_one(rig_config) -> TestResult`` (picklable) on every variant of ``ens`` over ``cfg``."""
     sample = ens.sample()
     job = functools.partial(_run_variant, run_one, ens, cfg)
-    rows = list(range(len(sample)))
-    if workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
-            results = []
-            for i, r in enumerate(pool.map(job, sample, rows)):
-                results.append(r)
-                if progress:
-                    progress((i + 1) / len(sample))
-    else:
-        results = []
-        for i, row in enumerate(sample):
-            results.append(job(row, i))
+    pool = ProcessPoolExecutor(workers) if workers > 1 else None
+    results = []
+    try:
+        for r in (pool.map if pool is not None else map)(job, sample, range(len(sample))):
+            results.append(r)
             if progress:
-                progress((i + 1) / len(sample))
+                progress(len(results) / len(sample))
+    finally:
+        if pool is not None:
+            pool.shutdown()
     out = EnsembleResult(ens, sample, [r[0] for r in results])
     for i, (verdict, ms, err) in enumerate(results):
         if err:
