@@ -278,10 +278,13 @@ def cmd_lap(args) -> int:
     from hil.bench.loop_select import select_loop
     from hil.acceptance.lap import TrackingLimits
     select_loop(args.loop)
-    for opt, v in (("--lag-limit", args.lag_limit), ("--p95-limit", args.p95_limit)):
-        if not (math.isfinite(v) and v > 0):
+    given = {}
+    for opt, field_name, v in (("--lag-limit", "lag_s", args.lag_limit), ("--p95-limit", "p95_mm", args.p95_limit)):
+        if v is not None and not (math.isfinite(v) and v > 0):
             return _fail(f"{opt} {v:g}: a limit must be > 0")
-    limits = TrackingLimits(args.lag_limit, args.p95_limit)
+        if v is not None:
+            given[field_name] = v
+    limits = TrackingLimits(**given)             # an option not given keeps the acceptance's own limit
     if args.ensemble:
         import functools
         from hil.acceptance.ensemble import lap_variant
@@ -371,10 +374,10 @@ def register(sub) -> None:
     p.add_argument("--loop", default=None, choices=("compiled", "interpreted"), help="scan loop: compiled (default) "
                    "or the interpreted reference; what the compiled loop cannot run falls back, as report.json says")
     p.add_argument("--duration", type=duration_arg, default=None, help="use only the first S seconds of the lap")
-    p.add_argument("--lag-limit", type=float, default=0.15, metavar="S",
+    p.add_argument("--lag-limit", type=float, default=None, metavar="S",
                    help="largest lag of the actual stroke behind the frame's (the plugin's nominal, seed 6.3) "
                    "[s] (default 0.15)")
-    p.add_argument("--p95-limit", type=float, default=2.0, metavar="MM",
+    p.add_argument("--p95-limit", type=float, default=None, metavar="MM",
                    help="largest p95 of actual - frame's stroke after that lag, and of actual - the CMAX's own "
                    "nominal [mm] (default 2)")
     p.add_argument("--report", default="build/hil/lap", help="report directory (default build/hil/lap)")
