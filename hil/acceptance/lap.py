@@ -37,20 +37,6 @@ SRC_P95 = "README decision 'lap tracking': p95 |actual - CMAX nominal| under 2 m
 LAG_LIMIT_S = 0.15
 SRC_CMD = ("seed 6.3 (nominal = the value the plugin sent; 'almost perfect response time'); README decision "
            "'lap tracking': lag behind the frame's stroke <= 0.15 s, p95 after it <= 2 mm")
-
-
-@dataclass(frozen=True)
-class TrackingLimits:
-    """What a lap's tracking is judged against; a user tightens them with `hil lap --lag-limit / --p95-limit`."""
-
-    lag_s: float = LAG_LIMIT_S
-    p95_mm: float = P95_LIMIT_MM
-
-    def source(self, what: str) -> str:
-        """The source of one limit: the README's, or the user's option when tightened or loosened."""
-        own = {"lag": (self.lag_s, LAG_LIMIT_S, "--lag-limit"), "p95": (self.p95_mm, P95_LIMIT_MM, "--p95-limit")}
-        value, default, option = own[what]
-        return SRC_CMD if value == default else f"hil lap {option} {value:g} (default {default:g}: {SRC_CMD})"
 SRC_OSC = "seed 6.2; README decision 'rear-pair instability' (unexplained antiphase error doubles, reaches 10 mm)"
 SRC_COUNTS = "README decision 'frame accounting': frames sent = received + lost + in flight"
 SRC_FROZEN = "README decision 'frozen platform': setpoints stop while frames keep arriving"
@@ -69,6 +55,20 @@ FIDELITY_TERMS = {"rmse": 0.5, "corr": 0.5}
 SRC_FIDELITY = "README 'Tuning the cueing': fidelity score (per-channel RMSE vs a resting platform, correlation)"
 #: a channel whose vehicle motion a resting platform matches within this RMS has nothing to cue
 NOTHING_TO_CUE = 1e-9
+
+
+@dataclass(frozen=True)
+class TrackingLimits:
+    """What a lap's tracking is judged against; a user tightens them with `hil lap --lag-limit / --p95-limit`."""
+
+    lag_s: float = LAG_LIMIT_S
+    p95_mm: float = P95_LIMIT_MM
+
+    def source(self, what: str, base: str = SRC_CMD) -> str:
+        """The source of one limit: ``base``, or the user's option when tightened or loosened."""
+        own = {"lag": (self.lag_s, LAG_LIMIT_S, "--lag-limit"), "p95": (self.p95_mm, P95_LIMIT_MM, "--p95-limit")}
+        value, default, option = own[what]
+        return base if value == default else f"hil lap {option} {value:g} (default {default:g}: {base})"
 
 
 def _rising(bits: np.ndarray) -> int:
@@ -244,7 +244,7 @@ def _tracking(res: TestResult, a: str, t, commanded, actual, nominal, live, limi
     tr = signals.tracking_error(actual, nominal, live)
     res.measure(f"{a}.tracking_rms_mm", tr.rms, "mm", informational=True)
     res.measure(f"{a}.tracking_p95_mm", tr.p95_abs, "mm", None, limits.p95_mm,
-                SRC_P95 if limits.p95_mm == P95_LIMIT_MM else limits.source("p95"),
+                limits.source("p95", SRC_P95),
                 description="actual - the CMAX's internal nominal (its setpoint filter's output)")
     res.measure(f"{a}.tracking_max_mm", tr.max_abs, "mm", informational=True)
 
