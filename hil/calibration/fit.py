@@ -121,28 +121,28 @@ def residuals(x: np.ndarray, ens: Ensemble, cfg: RigConfig, traces: list[Trace],
     return np.concatenate(out)
 
 
+def _per_trace(r: np.ndarray, traces: list[Trace]) -> list[np.ndarray]:
+    """The residual vector split back into each trace's (samples, 3) block."""
+    out, i = [], 0
+    for tr in traces:
+        n = _samples(tr).size
+        out.append(r[i:i + 3 * n].reshape(n, 3))
+        i += 3 * n
+    return out
+
+
 def _lag1(r: np.ndarray, traces: list[Trace]) -> float:
     """The residuals' lag-1 autocorrelation along time (each axis of each trace a series), in [0, 0.99]."""
     num = den = 0.0
-    i = 0
-    for tr in traces:
-        n = _samples(tr).size
-        block = r[i:i + 3 * n].reshape(n, 3)
-        i += 3 * n
-        for k in range(3):
-            x = block[:, k] - block[:, k].mean()
-            num += float(x[:-1] @ x[1:])
-            den += float(x @ x)
+    for block in _per_trace(r, traces):
+        x = block - block.mean(axis=0)
+        num += float(np.sum(x[:-1] * x[1:]))
+        den += float(np.sum(x * x))
     return min(max(num / den if den > 0 else 0.0, 0.0), 0.99)
 
 
 def _rms_per_trace(r: np.ndarray, traces: list[Trace]) -> list[float]:
-    out, i = [], 0
-    for tr in traces:
-        n = 3 * _samples(tr).size
-        out.append(float(np.sqrt(np.mean(r[i:i + n] ** 2))))
-        i += n
-    return out
+    return [float(np.sqrt(np.mean(block ** 2))) for block in _per_trace(r, traces)]
 
 
 def calibrate(cfg: RigConfig, ens: Ensemble, traces: list[Trace], load: str = "empty", workers: int = 1,
@@ -154,7 +154,6 @@ def calibrate(cfg: RigConfig, ens: Ensemble, traces: list[Trace], load: str = "e
     span = hi - lo
     x0 = np.clip(base_values(ens, cfg), lo, hi)
     t0 = time.perf_counter()
-    count = [0]
     pool = ProcessPoolExecutor(workers) if workers > 1 else None
     seen: list[tuple[np.ndarray, float]] = []       # every evaluated point and its cost
 
@@ -165,13 +164,14 @@ def calibrate(cfg: RigConfig, ens: Ensemble, traces: list[Trace], load: str = "e
         else:
             got = [residuals(x, ens, cfg, traces, load) for x in xs]
         seen.extend((x, float(r @ r)) for x, r in zip(xs, got))
-        count[0] += n
         if progress:
-            progress(count[0])
+            progress(len(seen))
         return got
 
     def costs(xs) -> list[float]:
-        return [float(r @ r) for r in evaluate([np.asarray(x, float) for x in xs])]
+        xs = [np.asarray(x, float) for x in xs]
+        evaluate(xs)
+        return [c for _, c in seen[-len(xs):]]
 
     def mapper(f, xs):             # differential_evolution's `workers`: one batch per generation
         return costs(list(xs))
@@ -214,7 +214,7 @@ def calibrate(cfg: RigConfig, ens: Ensemble, traces: list[Trace], load: str = "e
         flat = not math.isfinite(sigma[i]) or (b - a) > IDENTIFIED_SHARE * span[i] or not np.any(J[:, i])
         est.append(Estimate(p.label, p.unit, (float(lo[i]), float(hi[i])), float(x[i]), float(a), float(b),
                             not flat))
-    return Calibration(est, corr, _rms_per_trace(r0, traces), _rms_per_trace(r, traces), count[0],
+    return Calibration(est, corr, _rms_per_trace(r0, traces), _rms_per_trace(r, traces), len(seen),
                        time.perf_counter() - t0, rho)
 
 
