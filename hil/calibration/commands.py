@@ -17,12 +17,12 @@ DEFAULT_PARAMS = "calibrate_axes.yaml"
 
 def validation(cfg, traces, load: str) -> list[dict]:
     """Simulated against recorded actual on each trace: RMS, p95, max of |difference| [mm]."""
+    from hil.acceptance.signals import tracking_error
     from hil.calibration.replay import replay
     out = []
     for tr in traces:
-        d = np.abs(replay(cfg, tr, load) - tr.actual_mm)
-        out.append({"trace": tr.path, "rms_mm": float(np.sqrt(np.mean(d ** 2))), "p95_mm": float(np.percentile(d, 95)),
-                    "max_mm": float(d.max())})
+        e = tracking_error(replay(cfg, tr, load).ravel(), tr.actual_mm.ravel())
+        out.append({"trace": tr.path, "rms_mm": e.rms, "p95_mm": e.p95_abs, "max_mm": e.max_abs})
     return out
 
 
@@ -30,11 +30,12 @@ def write_plan(path) -> int:
     """Write the excitation to record (hil.calibration.excitation.plan) as a CSV of commanded strokes."""
     import csv
     from hil.calibration.excitation import PLAN_S, plan
+    from hil.calibration.trace import AXES, TIME
     t, cmd = plan()
     try:
         with open(path, "w", newline="") as f:
             w = csv.writer(f)
-            w.writerow(["t_s", "a1.stroke_cmd_mm", "a2.stroke_cmd_mm", "a3.stroke_cmd_mm"])
+            w.writerow([TIME, *(f"a{k}.stroke_cmd_mm" for k in AXES)])
             for i in range(t.size):
                 w.writerow([f"{t[i]:.2f}", *(f"{v:g}" for v in cmd[i])])
     except OSError as exc:
