@@ -242,12 +242,17 @@ def _rig(r: _Reader, doc: dict) -> tuple[str | None, str]:
     return r.string("rig", v), str(r.file("rig", v))
 
 
-def _loads(r: _Reader, doc: dict, rig_path: str, default: str) -> list:
+def _rig_config(r: _Reader, rig_path: str):
+    """The campaign's rig, loaded once for the axes that check against it (loads, cmax)."""
     from hil.rig.config import load_rig_config
     try:
-        cases = load_rig_config(rig_path).load_cases
+        return load_rig_config(rig_path)
     except InputError as exc:
         raise r.error("rig", str(exc)) from None
+
+
+def _loads(r: _Reader, doc: dict, rig, default: str) -> list:
+    cases, rig_path = rig.load_cases, rig.path
     out = []
     for i, v in enumerate(r.items(doc, "loads", [default])):
         key = f"loads[{i}]"
@@ -362,13 +367,12 @@ def _faults(r: _Reader, doc: dict) -> list:
     return out
 
 
-def _cmax(r: _Reader, doc: dict, rig_path: str) -> list:
+def _cmax(r: _Reader, doc: dict, rig) -> list:
     """Named CMAX settings (`--cmax` entries, rig.yaml units): ``{as_built: {}, heavy: {load_mass: 52}}``."""
-    from hil.rig.config import CMAX_ENTRIES, cmax_si, load_rig_config
+    from hil.rig.config import CMAX_ENTRIES, cmax_si
     sets = r.mapping("cmax", doc.get("cmax", {"as_built": {}}))
     if not sets:
         raise r.error("cmax", "must name at least one CMAX setting (e.g. as_built: {})")
-    rig = load_rig_config(rig_path)
     out = []
     for name, body in sets.items():
         key = f"cmax.{shown_key(name)}"
@@ -423,8 +427,9 @@ def _lap_matrix(r: _Reader, doc: dict):
         shipped = hil_fixtures.program(text)
         program = (text, str(shipped.resolve() if shipped.is_absolute() and shipped.is_file()
                              else r.file("program", text)))
-    axes = [("lap", laps), ("platform", platforms), ("cueing", cueing), ("load", _loads(r, doc, rig_path, "driver")),
-            ("control", _controllers(r, doc)), ("cmax", _cmax(r, doc, rig_path)), ("faults", _faults(r, doc)),
+    rig = _rig_config(r, rig_path)
+    axes = [("lap", laps), ("platform", platforms), ("cueing", cueing), ("load", _loads(r, doc, rig, "driver")),
+            ("control", _controllers(r, doc)), ("cmax", _cmax(r, doc, rig)), ("faults", _faults(r, doc)),
             ("repeat", _repeats(r, doc, True))]
 
     def row(combo) -> Cell:
@@ -467,8 +472,9 @@ def _step_matrix(r: _Reader, doc: dict):
         if labels.index(s) != i:
             raise r.error(f"steps[{i}]", f"repeats steps[{labels.index(s)}]")
     rig_text, rig_path = _rig(r, doc)
-    axes = [("step", steps), ("load", _loads(r, doc, rig_path, "empty")), ("control", _controllers(r, doc)),
-            ("cmax", _cmax(r, doc, rig_path)), ("repeat", _repeats(r, doc, False))]
+    rig = _rig_config(r, rig_path)
+    axes = [("step", steps), ("load", _loads(r, doc, rig, "empty")), ("control", _controllers(r, doc)),
+            ("cmax", _cmax(r, doc, rig)), ("repeat", _repeats(r, doc, False))]
 
     def row(combo) -> Cell:
         (st_l, (axis, s_from, s_to)), (lo_l, load), (co_l, control), (cm_l, cmax), (re_l, (repeat, _)) = combo
