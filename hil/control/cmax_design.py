@@ -25,6 +25,7 @@ run can measure goes in (geometry, dead volume, valve conductance); the seals' f
 """
 from __future__ import annotations
 
+import functools
 import math
 
 from plc_emulator.input_error import InputError
@@ -78,11 +79,17 @@ def operating_point(a: dict, env: dict) -> tuple[float, float]:
     return math.sqrt(k / mass), a["sonic_conductance"] * p_s * P_REF / (p1 * a1)
 
 
+@functools.lru_cache(maxsize=1)
+def _reference_point() -> tuple[float, float]:
+    """(w, K) of the reference (constant: computed once)."""
+    return operating_point(REFERENCE, REFERENCE_ENV)
+
+
 def designed_gains(a: dict, env: dict) -> dict[str, float]:
     """The five controller gains the CMAX computes for axis ``a`` (SI dict with rig.yaml's gains,
     the CMAX entries and the geometry), the user's factors applied."""
     w, k = operating_point(a, env)
-    w0, k0 = operating_point(REFERENCE, REFERENCE_ENV)
+    w0, k0 = _reference_point()
     position = (w / k) / (w0 / k0)
     velocity = (1.0 / k) / (1.0 / k0)
     acceleration = (1.0 / (k * w)) / (1.0 / (k0 * w0))
