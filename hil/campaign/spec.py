@@ -332,17 +332,23 @@ def _cueing(r: _Reader, doc: dict) -> list:
     return out
 
 
+def _named_sets(r: _Reader, doc: dict, section: str, default: str, what: str):
+    """(name, key, body) of each named set of ``section`` (``faults``, ``cmax``): a non-empty
+    mapping of valid names to mappings; ``default`` is the one set a file without the section has."""
+    sets = r.mapping(section, doc.get(section, {default: {}}))
+    if not sets:
+        raise r.error(section, f"must name at least one {what} (e.g. {default}: {{}})")
+    for name, body in sets.items():
+        key = f"{section}.{shown_key(name)}"
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise r.error(key, f"a {what}'s name is 1..40 letters, digits or _ . + -")
+        yield name, key, r.mapping(key, body)
+
+
 def _faults(r: _Reader, doc: dict) -> list:
     from hil.bench.commands import faults_from
-    sets = r.mapping("faults", doc.get("faults", {"none": {}}))
-    if not sets:
-        raise r.error("faults", "must name at least one fault set (e.g. none: {})")
     out = []
-    for name, body in sets.items():
-        key = f"faults.{shown_key(name)}"
-        if not isinstance(name, str) or not _NAME.match(name):
-            raise r.error(key, "a fault set's name is 1..40 letters, digits or _ . + -")
-        body = r.mapping(key, body)
+    for name, key, body in _named_sets(r, doc, "faults", "none", "fault set"):
         bad = unknown_keys(body, FAULT_KEYS)
         if bad:
             extra = " (the seed is the campaign's seed and repeats)" if bad[0] == "seed" else ""
@@ -370,15 +376,8 @@ def _faults(r: _Reader, doc: dict) -> list:
 def _cmax(r: _Reader, doc: dict, rig) -> list:
     """Named CMAX settings (`--cmax` entries, rig.yaml units): ``{as_built: {}, heavy: {load_mass: 52}}``."""
     from hil.rig.config import CMAX_ENTRIES, cmax_si
-    sets = r.mapping("cmax", doc.get("cmax", {"as_built": {}}))
-    if not sets:
-        raise r.error("cmax", "must name at least one CMAX setting (e.g. as_built: {})")
     out = []
-    for name, body in sets.items():
-        key = f"cmax.{shown_key(name)}"
-        if not isinstance(name, str) or not _NAME.match(name):
-            raise r.error(key, "a CMAX setting's name is 1..40 letters, digits or _ . + -")
-        body = r.mapping(key, body)
+    for name, key, body in _named_sets(r, doc, "cmax", "as_built", "CMAX setting"):
         bad = unknown_keys(body, tuple(CMAX_ENTRIES))
         if bad:
             raise r.error(f"{key}.{shown_key(bad[0])}", f"unknown CMAX entry (allowed: {', '.join(CMAX_ENTRIES)})")
