@@ -432,6 +432,5 @@ def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
     for name, (_, values) in lap_signals.items():
         v = np.asarray(values, float)
         cols[name] = np.where(idx >= 0, v[np.clip(idx, 0, len(v) - 1)], np.nan) if len(v) else np.full(n, np.nan)
-    block = np.column_stack([cols.get(name, np.full(n, np.nan)) for name in rec.channels])
-    rec.extend(block)
+    rec.extend_columns(cols)
     return rec

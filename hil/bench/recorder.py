@@ -1,7 +1,9 @@
 """Run recorder: every bench signal as a float64 column on one time base (the control cycle).
 
-Rows are appended once per control tick into a preallocated row-major buffer that grows by
-doubling, so one append is a single numpy row assignment. ``save`` writes one compressed
+Rows are appended once per control tick into a preallocated buffer that grows by doubling; the
+buffer is column-major (one contiguous row of the array per channel), so reading a channel is a
+contiguous view and a whole run's columns (:meth:`Recorder.extend_columns`) are copied in without a
+rows x channels temporary. ``save`` writes one compressed
 ``.npz`` per run (one array per channel plus a JSON ``__meta__`` entry with units, channel order
 and run metadata); ``Recorder.load`` restores the same channels bit for bit.
 """
@@ -72,7 +74,7 @@ class Recorder:
         self._index: dict[str, int] = {n: i for i, n in enumerate(self._names)}
         self.time_channel = time_channel
         self._ti = self._index[time_channel]
-        self._buf = np.empty((max(int(capacity), 16), len(self._names)), dtype=np.float64)
+        self._buf = np.empty((len(self._names), max(int(capacity), 16)), dtype=np.float64)   # channels x rows
         self._n = 0
         self._last_t = -math.inf
         self._held: np.ndarray | None = None
@@ -102,12 +104,12 @@ class Recorder:
 
     # -- appending --------------------------------------------------------------------------
     def _grow(self, need: int) -> None:
-        cap = self._buf.shape[0]
+        cap = self._buf.shape[1]
         while cap < need:
             cap *= 2
-        if cap != self._buf.shape[0]:
-            new = np.empty((cap, self._buf.shape[1]), dtype=np.float64)
-            new[: self._n] = self._buf[: self._n]
+        if cap != self._buf.shape[1]:
+            new = np.empty((self._buf.shape[0], cap), dtype=np.float64)
+            new[:, : self._n] = self._buf[:, : self._n]
             self._buf = new
 
     def _check_t(self, t: float) -> None:
@@ -132,10 +134,10 @@ class Recorder:
         except (TypeError, ValueError):
             raise RecordingError(f"channel {self.time_channel!r}: time {t!r} is not a number") from None
         self._check_t(t)
-        if self._n >= self._buf.shape[0]:
+        if self._n >= self._buf.shape[1]:
             self._grow(self._n + 1)
         try:
-            self._buf[self._n] = row
+            self._buf[:, self._n] = row
         except (TypeError, ValueError):
             for i, v in enumerate(row):
                 try:
@@ -177,17 +179,45 @@ class Recorder:
             raise RecordingError(f"block shape {block.shape} does not match {len(self._names)} channels")
         if block.shape[0] == 0:
             return
-        t = block[:, self._ti]
+        self._check_block_t(block[:, self._ti])
+        self._grow(self._n + block.shape[0])
+        self._buf[:, self._n: self._n + block.shape[0]] = block.T
+        self._n += block.shape[0]
+        self._last_t = float(block[-1, self._ti])
+
+    def extend_columns(self, columns: Mapping[str, Sequence[float] | np.ndarray]) -> None:
+        """Append many rows at once from name -> 1-D array (all of one length, units as declared);
+        a declared channel not among ``columns`` is NaN on those rows, the time channel is required."""
+        unknown = [name for name in columns if name not in self._index]
+        if unknown:
+            raise RecordingError(f"unknown channel {unknown[0]!r}")
+        if self.time_channel not in columns:
+            raise RecordingError(f"missing channel {self.time_channel!r}: every row needs its time")
+        cols = {name: np.asarray(v, dtype=np.float64) for name, v in columns.items()}
+        m = len(cols[self.time_channel])
+        for name, v in cols.items():
+            if v.shape != (m,):
+                raise RecordingError(f"channel {name!r}: shape {v.shape} does not match {m} rows of "
+                                     f"{self.time_channel!r}")
+        if m == 0:
+            return
+        self._check_block_t(cols[self.time_channel])
+        self._grow(self._n + m)
+        rows = self._buf[:, self._n: self._n + m]
+        rows[[self._index[n] for n in self._names if n not in cols]] = np.nan
+        for name, v in cols.items():
+            rows[self._index[name]] = v
+        self._n += m
+        self._last_t = float(cols[self.time_channel][-1])
+
+    def _check_block_t(self, t: np.ndarray) -> None:
+        """A block's times: finite and increasing, from after the last row's."""
         bad = ~np.isfinite(t)
         if bad.any():
             raise RecordingError(f"channel {self.time_channel!r}: non-finite time at block row "
                                  f"{int(np.argmax(bad))}")
         if t[0] <= self._last_t or (t.size > 1 and np.any(np.diff(t) <= 0)):
             raise RecordingError(f"channel {self.time_channel!r}: time does not increase within the block")
-        self._grow(self._n + block.shape[0])
-        self._buf[self._n: self._n + block.shape[0]] = block
-        self._n += block.shape[0]
-        self._last_t = float(t[-1])
 
     # -- reading ----------------------------------------------------------------------------
     def __len__(self) -> int:
@@ -204,13 +234,13 @@ class Recorder:
 
     def __getitem__(self, name: str) -> np.ndarray:
         """Read-only view of channel ``name`` over the recorded rows (declared units)."""
-        col = self._buf[: self._n, self.index(name)]
+        col = self._buf[self.index(name), : self._n]
         col.flags.writeable = False
         return col
 
     def column(self, name: str) -> np.ndarray:
         """A contiguous copy of channel ``name`` (declared units)."""
-        return np.ascontiguousarray(self._buf[: self._n, self.index(name)])
+        return self._buf[self.index(name), : self._n].copy()
 
     @property
     def t(self) -> np.ndarray:
@@ -265,9 +295,10 @@ class Recorder:
         if any(c.shape != (rows,) for c in cols):
             raise RecordingError(f"{path}: channel lengths do not match {rows} rows")
         if rows:
-            rec._buf[:rows] = np.column_stack(cols)
+            for i, c in enumerate(cols):
+                rec._buf[i, :rows] = c
             rec._n = rows
-            rec._last_t = float(rec._buf[rows - 1, rec._ti])
+            rec._last_t = float(rec._buf[rec._ti, rows - 1])
         return rec
 
 

@@ -115,3 +115,27 @@ def test_load_rejects_foreign_file(tmp_path):
     np.savez(p, a=np.zeros(3))
     with pytest.raises(RecordingError, match="x.npz"):
         Recorder.load(p)
+
+
+def test_extend_columns_equals_rows_and_checks_its_input():
+    rows = _small()
+    cols = _small()
+    t = np.arange(40) * 1e-3
+    block = np.column_stack([t, 10.0 + t, 9.0 + t])
+    rows.extend(block[:5])
+    cols.extend(block[:5])          # a block after rows, then columns after it: one buffer, grown
+    rows.extend(block[5:])
+    cols.extend_columns({"t_s": t[5:], "a1.nominal_mm": 10.0 + t[5:], "a1.actual_mm": 9.0 + t[5:]})
+    for name in rows:
+        assert np.array_equal(rows[name], cols[name])
+    part = _small()
+    part.extend_columns({"t_s": t, "a1.actual_mm": 9.0 + t})    # a channel not given is NaN
+    assert np.isnan(part["a1.nominal_mm"]).all() and np.array_equal(part["a1.actual_mm"], 9.0 + t)
+    bad = _small()
+    for columns, words in (({"t_s": t, "a9.x": t}, "unknown channel 'a9.x'"),
+                           ({"a1.actual_mm": t}, "missing channel 't_s'"),
+                           ({"t_s": t, "a1.actual_mm": t[:3]}, "does not match 40 rows"),
+                           ({"t_s": t[::-1]}, "does not increase")):
+        with pytest.raises(RecordingError, match=words):
+            bad.extend_columns(columns)
+        assert len(bad) == 0        # a refused block leaves nothing behind
