@@ -212,9 +212,10 @@ def _axis(res: TestResult, run: BenchRun, k: int, sel: np.ndarray, live_setpoint
     res.measure(f"{a}.refused_fraction", refused / max(c["datagrams_delivered"], 1), "1", informational=True)
     actual = rec[f"{a}.actual_mm"]
     spos = rec[f"{a}.spos"].astype(np.int64)
-    live = sel & ((spos >> (S_ACK - 8)) & 1).astype(bool) & live_setpoints
+    live = sel & ((spos >> (S_ACK - 8)) & 1).astype(bool) & live_setpoints & passing_frames(rec)
     res.measure(f"{a}.live_s", float(np.count_nonzero(live)) * run.metadata["scan_s"], "s", informational=True,
-                description="tracking figures below are over this much time: ACK set and setpoints live")
+                description="tracking figures below are over this much time: ACK set, setpoints live and the "
+                "program passing the frames on")
     _tracking(res, a, t, rec[f"{a}.stroke_cmd_mm"], actual, rec[f"{a}.nominal_mm"], live, limits)
     _motion(res, run, a, sel)
     res.add(Measurement(f"{a}.actual_min_mm", float(actual[sel].min()), "mm", SEED_LIMITS["stroke_mm"].low,
@@ -249,20 +250,46 @@ def _tracking(res: TestResult, a: str, t, commanded, actual, nominal, live, limi
     res.measure(f"{a}.tracking_max_mm", tr.max_abs, "mm", informational=True)
 
 
+def passing_frames(rec) -> np.ndarray:
+    """True where the program passes the frames on: not while a fail-safe program reports its safe
+    state or its way back to the frames (FW200 <> 0, ``plc.safe_status``), which are judged on their
+    own (hil.acceptance.safe_state); always, for the programs that do not report one."""
+    if "plc.safe_status" not in rec:
+        return np.ones(len(rec), dtype=bool)
+    return rec["plc.safe_status"] == 0
+
+
 def _motion(res: TestResult, run: BenchRun, a: str, sel: np.ndarray) -> None:
-    """Table 5-1 peaks of the commanded (10 ms samples) and the actual stroke."""
+    """Table 5-1 peaks of the commanded (10 ms samples) and the actual stroke. The sender's command
+    is judged without the jump across its gaps (a stall the bench injected, ``sender_gaps_s``): it
+    is not a motion the sender commanded, and where it reaches the rig (the PLC's setpoints, the
+    actual stroke) it is judged there."""
     rec, t = run.recording, run.recording.t
     for what, ch in (("cmd", f"{a}.stroke_cmd_mm"), ("actual", f"{a}.actual_mm")):
         x = rec[ch][sel] * 1e-3
         if what == "cmd":  # the frame value changes every 10 ms: differentiate the 10 ms samples
             stride = max(1, round(FRAME_S / run.metadata["scan_s"]))
             tt, xx = t[sel][::stride], x[::stride]
+            pk = _peaks_between_gaps(tt, xx, run.metadata.get("sender_gaps_s", []), run.lap_start_s)
         else:
-            tt, xx = t[sel], x
-        pk = signals.motion_peaks(tt, xx, STROKE_REF_M, SMOOTH_S)
+            pk = signals.motion_peaks(t[sel], x, STROKE_REF_M, SMOOTH_S)
         for key, val in (("position_peak_m", pk.position), ("velocity_peak_m_s", pk.velocity),
                          ("acceleration_peak_m_s2", pk.acceleration)):
             res.add(SEED_LIMITS[key].measure(f"{a}.{what}.{key}", val))
+
+
+def _peaks_between_gaps(t: np.ndarray, x: np.ndarray, gaps: list, lap_start_s: float) -> signals.MotionPeaks:
+    """Table 5-1 peaks of (t, x), differentiated whole, leaving out the samples whose smoothing
+    reaches across the end of a gap ([from, to] lap time [s]): the jump to the first frame after it
+    (two moving averages of SMOOTH_S and two central differences reach less than 2 SMOOTH_S)."""
+    _, xa, v, a = signals.motion_series(t, x, SMOOTH_S)
+    keep = np.ones(t.size, dtype=bool)
+    for _, hi in gaps:
+        keep &= np.abs(t - (lap_start_s + hi)) > 2 * SMOOTH_S
+    if not keep.any():
+        keep[:] = True
+    return signals.MotionPeaks(float(np.max(np.abs(xa[keep] - STROKE_REF_M))), float(np.max(np.abs(v[keep]))),
+                               float(np.max(np.abs(a[keep]))))
 
 
 def _body(res: TestResult, rec, sel: np.ndarray) -> None:

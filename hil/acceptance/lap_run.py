@@ -20,8 +20,9 @@ from hil.perception.vestibular import Vestibular
 from hil.progress import ProgressBar
 from hil.rig.virtual_rig import VirtualRig
 from hil.acceptance.faults import fault_findings
+from hil.acceptance.freeze import frozen_in_run, live_mask
 from hil.acceptance.lagged_tracking import lagged_tracking
-from hil.acceptance.lap import CMD_MAX_LAG_S, TrackingLimits, lap_measurements
+from hil.acceptance.lap import CMD_MAX_LAG_S, TrackingLimits, lap_measurements, passing_frames
 from hil.acceptance.safe_state import reports_safe_state, safe_state_measurements
 
 PROGRAMS = {"2dof": hil_fixtures.APPENDIX_C, "3dof": hil_fixtures.THREE_AXIS}
@@ -89,10 +90,14 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
 def roll_measurements(result, run, platform_joints_m) -> None:
     """Roll as the rear pair makes it (issue 9): actual stroke2 - stroke3 against the commanded
     difference, after removing its best constant lag (hil.acceptance.lagged_tracking): the gain
-    of a least-squares fit and the roll error [deg] between the two rear joints (y2 - y3 apart)."""
+    of a least-squares fit and the roll error [deg] between the two rear joints (y2 - y3 apart),
+    over the time the tracking figures are taken on: setpoints live on both rear axes (a frozen
+    interval is judged as frozen_s) and the program passing the frames on (a fail-safe program's
+    safe state and its way back are judged by hil.acceptance.safe_state)."""
     rec = run.recording
     t = rec.t
-    sel = t >= run.lap_start_s
+    live = live_mask(rec, frozen_in_run(run), run.driven_axes)
+    sel = (t >= run.lap_start_s) & live[2] & live[3] & passing_frames(rec)
     cmd = rec["a2.stroke_cmd_mm"] - rec["a3.stroke_cmd_mm"]
     act = rec["a2.actual_mm"] - rec["a3.actual_mm"]
     span_mm = 1e3 * float(platform_joints_m[1][1] - platform_joints_m[2][1])

@@ -6,9 +6,12 @@ Judged, for a program that reports in FW200 (one that sets a bit of it):
   "reached") within ``REACH_LIMIT_S`` of the fault;
 - no axis outside the 10..130 mm window while the safe state is active;
 - from the trip until an acknowledgement is taken, every setpoint word holds the one level stroke
-  the program chose at the trip (the platform does not resume on its own).
-INFO: trips, refused acknowledgements, and how long a taken acknowledgement took to give the axes
-setpoints from frames again.
+  the program chose at the trip (the platform does not resume on its own);
+- going back to the stream after a taken acknowledgement is motion like any other: from the
+  acknowledgement until every axis follows the frames again (FW200 from .10 alone to 0) and
+  ``RESUME_SETTLE_S`` after, the setpoint words (what the program commands) and the actual strokes
+  stay inside Table 5-1's velocity and acceleration, with the same smoothing as the lap's peaks.
+INFO: trips, refused acknowledgements, and how long the way back to the frames took.
 """
 from __future__ import annotations
 
@@ -19,7 +22,9 @@ import numpy as np
 
 from hil.bench.lockstep import BenchRun, RunFaults
 from hil.bench import safe_state as S
+from hil.acceptance import signals
 from hil.acceptance.measurement import SEED_LIMITS, Measurement, TestResult
+from hil.motion_smoothing import SMOOTH_S
 
 #: the stated time: fault -> safe state reached [s]. The frame watchdog needs 0.3 s, the longest
 #: move inside the window (120 mm, 10 -> 130) 2.0 s at 30 % of 0.2 m/s; 3 s leaves room for the ramps
@@ -27,6 +32,9 @@ REACH_LIMIT_S = 3.0
 SRC_REACH = "README 'A three-axis program that fails safe': safe state within 3 s of the fault"
 SRC_WINDOW = "issue 9: no axis outside 10..130 mm on the way to and in the safe state"
 SRC_HOLD = "README 'A three-axis program that fails safe': resumes only after the acknowledgement"
+SRC_RAMP = "README 'A three-axis program that fails safe': the way back to the frames, ramped"
+#: how long after every axis follows the frames again the resume's motion is still judged [s]
+RESUME_SETTLE_S = 0.5
 _WRITES_STATUS = re.compile(rf"^[^\"]*\bSET\s+F{S.STATUS_WORD}\.\d+", re.IGNORECASE | re.MULTILINE)
 
 
@@ -48,8 +56,13 @@ def _rises(word: np.ndarray, n: int) -> np.ndarray:
     return np.flatnonzero(b[1:] & ~b[:-1]) + 1
 
 
+def _falls(word: np.ndarray, n: int) -> np.ndarray:
+    b = _bits(word, n)
+    return np.flatnonzero(~b[1:] & b[:-1]) + 1
+
+
 def _cleared(word: np.ndarray) -> np.ndarray:
-    """Samples where the status word goes back to 0: an acknowledgement taken and the faults gone."""
+    """Samples where the status word goes back to 0: every axis follows the frames again."""
     return np.flatnonzero((word[1:] == 0) & (word[:-1] != 0)) + 1
 
 
@@ -73,7 +86,7 @@ def safe_state_measurements(res: TestResult, run: BenchRun, faults: RunFaults, s
     t, word = rec.t, rec["plc.safe_status"]
     lap_t = t - lap0
     trips, reached, refused = (_rises(word, n) for n in (S.ACTIVE, S.REACHED, S.REFUSED))
-    resumed = _cleared(word)
+    resumed = _falls(word, S.ACTIVE)        # an acknowledgement taken with no fault left
     findings = res.metadata.setdefault("findings", [])
     res.add(Measurement("safe.trips", float(len(trips)), "1", source=SRC_REACH, informational=True))
     res.add(Measurement("safe.acks_refused", float(len(refused)), "1", source=SRC_HOLD, informational=True))
@@ -107,9 +120,38 @@ def safe_state_measurements(res: TestResult, run: BenchRun, faults: RunFaults, s
         for k in run.driven_axes:
             moved[span] |= rec[f"a{k}.setpoint_word"][span] != level
     res.add(Measurement("safe.setpoints_before_ack", float(np.count_nonzero(moved)), "scans", None, 0.0, SRC_HOLD))
+    _resume_motion(res, run, word, resumed, trips)
     last_frame = run.lap_end_s - lap0
     for i in trips:
         findings.append(_trip_sentence(rec, run, i, word, reached, resumed, refused, lap_t, last_frame))
+
+
+def _resume_motion(res: TestResult, run: BenchRun, word: np.ndarray, resumed: np.ndarray, trips: np.ndarray) -> None:
+    """Table 5-1 on the way back to the frames: each span from a taken acknowledgement until every axis
+    follows the frames again (or the next trip) plus RESUME_SETTLE_S, over the driven axes' setpoint
+    words and actual strokes; the longest way back, informational."""
+    if not len(resumed):
+        return
+    rec, t = run.recording, run.recording.t
+    following = _cleared(word)
+    took, spans = [], np.zeros(t.size, dtype=bool)
+    for i in resumed:
+        back = following[following > i]
+        trip = trips[trips > i]
+        end = min(int(back[0]) if len(back) else len(t) - 1, int(trip[0]) if len(trip) else len(t) - 1)
+        took.append(float(t[end] - t[i]) if len(back) and back[0] == end else float("nan"))
+        spans[i:int(np.searchsorted(t, t[end] + RESUME_SETTLE_S, side="right"))] = True
+    peaks = {}
+    for what, ch, scale in (("setpoint", "setpoint_word", 1e-5), ("actual", "actual_mm", 1e-3)):
+        for k in run.driven_axes:   # differentiated over the whole run, read in the spans: no edge of a span
+            _, _, v, a = signals.motion_series(t, rec[f"a{k}.{ch}"] * scale, SMOOTH_S)
+            for key, d in (("velocity_peak_m_s", v), ("acceleration_peak_m_s2", a)):
+                peaks[what, key] = max(peaks.get((what, key), 0.0), float(np.max(np.abs(d[spans]))))
+    res.add(Measurement("safe.resume_to_frames_s", float(np.max(took)), "s", source=SRC_RAMP, informational=True,
+                        description="acknowledgement taken -> every axis follows the frames again (NaN: never)"))
+    for (what, key), val in peaks.items():
+        res.add(SEED_LIMITS[key].measure(f"safe.resume_{what}.{key}", val,
+                                         description=f"the {what} strokes on the way back to the frames"))
 
 
 def _trip_sentence(rec, run: BenchRun, i: int, word, reached, resumed, refused, lap_t, last_frame) -> str:

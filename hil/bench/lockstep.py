@@ -269,6 +269,8 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
     rec = _recording(run.tape, rig, lap_signals or {})
     meta = {"startup_s": startup_s, "lap_start_s": run.lap_start, "preroll_frames": len(run.pre),
             "driven_axes": list(run.axes), "scan_s": rig.scan_s, "faults": faults.describe(), "loop": loop}
+    if faults.stall_at_s is not None:   # lap clock [s] of the frames the stalled sender did not send
+        meta["sender_gaps_s"] = [[faults.stall_at_s, faults.stall_at_s + faults.stall_ms / 1e3]]
     if fallback:
         meta["loop_fallback"] = fallback
     return BenchRun(rec, run.counts(), startup_s, run.lap_start, run.t_run0 + (end_t or 0.0), run.axes, meta)

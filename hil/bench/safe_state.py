@@ -15,7 +15,8 @@ ACK_WORD = 201
 #: status bits, as the program's header lists them
 FAULT_BITS = {0: "axis 1 fault", 1: "axis 2 fault", 2: "axis 3 fault", 3: "frame stall"}
 ACTIVE, REACHED, RESUMING, REFUSED = 8, 9, 10, 11
-STATE_BITS = {ACTIVE: "safe state active", REACHED: "safe state reached", RESUMING: "acknowledged, resuming",
+STATE_BITS = {ACTIVE: "safe state active", REACHED: "safe state reached",
+              RESUMING: "acknowledged, resuming (ramping to the frames)",
               REFUSED: "acknowledgement refused (a fault persists)"}
 
 #: the program's frame watchdog: no new datagram for this long trips it [s] (timer T60)

@@ -1,9 +1,10 @@
 """`hil safe-status`: read the fail-safe program's status word over EasyIP, and acknowledge a trip.
 
 The words are hil.bench.safe_state's (FW200 status, FW201 acknowledgement). Reading never changes
-anything on the PLC. ``--ack`` writes FW201 := 1 and waits for the program's answer: the status
-word cleared (no fault left: the axes take START again and follow frames from the next datagram),
-or the refusal bit (a fault persists). An acknowledgement can put a platform back into motion, so
+anything on the PLC. ``--ack`` writes FW201 := 1 and waits for the program's answer: the safe
+state left (no fault left: the axes take START again and, from the next datagram on, ramp back to
+the frames' strokes with FW200 .10 set, then follow them with FW200 = 0), or the refusal bit (a
+fault persists). An acknowledgement can put a platform back into motion, so
 a non-loopback PLC needs ``--allow-motion``, as every other command that can move a rig.
 """
 from __future__ import annotations
@@ -38,6 +39,9 @@ def acknowledge(client, wait_s: float) -> tuple[bool, str]:
         status, ack = _read(client)
         if status == 0:
             return True, "acknowledgement taken, no fault left: the platform follows frames again"
+        if status == 1 << S.RESUMING:    # taken; each axis ramps to the frames' strokes from the next frame on
+            return True, ("acknowledgement taken, no fault left: the platform ramps back to the frames "
+                          "(FW200 .10 until every axis follows them)")
         if ack == 0 and S.bit(status, S.REFUSED) and not S.bit(status, S.RESUMING):
             return False, f"acknowledgement refused: {S.describe(status)}"
         if time.monotonic() > end:

@@ -81,9 +81,13 @@ def test_stall_is_reported_over_easyip_and_resumes_only_after_hil_safe_status_ac
 
     r = _safe_status(easyip, "--ack")
     assert r.returncode == 0 and "acknowledgement taken" in r.stdout, r.stdout + r.stderr
-    assert flags()[0] == 0
-    _send(udp, (30, 30, 30), 0.5)
+    assert flags()[0] == 1 << S.RESUMING                             # taken; the ramp waits for frames
+    assert plc.read(TYPE_OUTPUT, 130, 1) == [7000]
+    _send(udp, (30, 30, 30), 0.3)                                     # 40 mm away: ramping, 0.4 mm a tick
+    assert 3000 < plc.read(TYPE_OUTPUT, 130, 1)[0] < 7000
+    _send(udp, (30, 30, 30), 2.0)
     _until("setpoints from frames again", lambda: plc.read(TYPE_OUTPUT, 130, 1) == [3000], 5.0)
+    _until("FW200 back to 0", lambda: flags()[0] == 0, 5.0)
 
 
 def test_ack_of_a_non_loopback_plc_needs_allow_motion(repo):

@@ -61,6 +61,22 @@ def _following(run, k, t0, t1):
     return float(np.mean(np.any(ahead == 100 * rec[f"a{k}.frame_byte"][idx, None], axis=1)))
 
 
+def _resumed_to_frames(run, result, taken):
+    """Lap time [s] at which every axis follows the frames again after the acknowledgement taken at
+    sample ``taken`` (FW200 from .10 alone to 0), checked against the ramp's own bound: each axis
+    covers at most 0.4 mm per 10 ms tick; and the way back judged inside Table 5-1."""
+    rec, lt, word = run.recording, _lap_t(run), _word(run)
+    back = _first((np.arange(len(word)) > taken) & (word == 0))
+    assert back is not None
+    far_mm = max(abs(rec[f"a{k}.frame_byte"][back] - rec[f"a{k}.setpoint_word"][taken] / 100) for k in (1, 2, 3))
+    assert lt[back] - lt[taken] >= far_mm / 40.0 - 0.05               # no faster than 0.04 m/s
+    assert abs(result["safe.resume_to_frames_s"].value - (lt[back] - lt[taken])) < 0.01
+    for name in ("setpoint", "actual"):
+        for key in ("velocity_peak_m_s", "acceleration_peak_m_s2"):
+            assert result[f"safe.resume_{name}.{key}"].outcome == "PASS", (name, key)
+    return float(lt[back])
+
+
 def _check_safe_state_measurements(result):
     assert _m(result, "safe.reached_after_fault_s").value <= REACH_LIMIT_S
     assert _m(result, "safe.actual_min_mm").outcome == "PASS"
@@ -93,12 +109,37 @@ def test_stall_resumes_after_the_acknowledgement_only(report_dir):
     write_report(result, run.recording, report_dir("failsafe-stall-ack", expect="FAIL"), kind="lap")
     lt, word = _lap_t(run), _word(run)
     _check_safe_state_measurements(result)
-    cleared = _first((lt >= 9.0) & (word == 0))
-    assert cleared is not None and lt[cleared] - 9.0 < 0.2           # the 50 ms RESET pulse, then START
+    taken = _first((lt >= 9.0) & (word >> S.ACTIVE & 1 == 0))
+    assert taken is not None and lt[taken] - 9.0 < 0.2               # the 50 ms RESET pulse, then START
+    assert word[taken] == 1 << S.RESUMING                             # resuming: ramping to the frames
     assert np.all(word[(lt > 5.4) & (lt < 9.0)] != 0)                 # not before the acknowledgement
+    back = _resumed_to_frames(run, result, taken)
     for k in (1, 2, 3):
         assert _following(run, k, 6.5, 9.0) < 0.2, k                  # frames back, setpoints not
-        assert _following(run, k, 9.5, 20.0) > 0.95, k                # after it: from the frames again
+        assert _following(run, k, back + 0.1, 20.0) > 0.95, k         # after the ramp: from the frames again
+
+
+def test_the_way_back_to_the_frames_is_ramped_inside_table_5_1(report_dir):
+    # issue 26 item 9: 2 s of stall at 20 s, acknowledged at 26 s; the frames have moved meanwhile
+    # (a3 from 70 to about 118 mm). Jumping to them (the program before the ramp) put 0.96 m/s and
+    # 19.7 m/s^2 into a3's setpoint word; now each axis ramps and the way back is judged
+    run, result = _lap(RunFaults(stall_at_s=20.0, stall_ms=2000.0, ack_at_s=(26.0,)), duration=40.0)
+    write_report(result, run.recording, report_dir("failsafe-resume-ramp", expect="FAIL"), kind="lap")
+    rec, lt, word = run.recording, _lap_t(run), _word(run)
+    taken = _first((lt >= 26.0) & (word >> S.ACTIVE & 1 == 0))
+    back = _resumed_to_frames(run, result, taken)
+    end = _first(lt >= back) + 1
+    for k in (1, 2, 3):   # while further from its frame than a step (and the frame's 1 mm), a step at a time
+        sp = rec[f"a{k}.setpoint_word"][taken:end]
+        far = np.abs(sp - 100 * rec[f"a{k}.frame_byte"][taken:end])[:-1] > 140
+        assert far.any() and np.all(np.abs(np.diff(sp))[far] <= 40), k
+    far = max(abs(rec[f"a{k}.frame_byte"][taken + 50] * 100 - rec[f"a{k}.setpoint_word"][taken]) for k in (1, 2, 3))
+    assert far > 2000                                                   # a way back worth ramping: > 20 mm
+    for k in (1, 2, 3):   # the sender's command is judged without the jump across its own stall
+        assert result[f"a{k}.cmd.velocity_peak_m_s"].outcome == "PASS", k
+        assert result[f"a{k}.cmd.acceleration_peak_m_s2"].outcome == "PASS", k
+    failed = {m.name for m in result.measurements if m.outcome == "FAIL"}
+    assert failed == {"frozen_s"}       # the safe state while frames arrived, and nothing else
 
 
 def test_encoder_fault_holds_the_platform_level_on_the_stuck_leg_and_refuses_the_ack(report_dir):
@@ -128,10 +169,11 @@ def test_supply_drop_refuses_the_ack_until_the_supply_is_back(report_dir):
     trip = _first(word >> S.ACTIVE & 1)
     assert word[trip] & 0x7 == 0x7                                     # every axis faulted
     assert S.bit(word[_first(lt >= 8.5)], S.REFUSED)                   # the first ack: refused
-    cleared = _first((lt >= 10.0) & (word == 0))
-    assert cleared is not None and lt[cleared] - 10.0 < 0.2            # the second: taken
+    taken = _first((lt >= 10.0) & (word >> S.ACTIVE & 1 == 0))
+    assert taken is not None and lt[taken] - 10.0 < 0.2                # the second: taken
+    back = _resumed_to_frames(run, result, taken)
     for k in (1, 2, 3):
-        assert _following(run, k, 10.5, 20.0) > 0.95, k
+        assert _following(run, k, back + 0.1, 20.0) > 0.95, k
 
 
 def test_the_as_built_program_freezes_where_the_failsafe_one_goes_level(report_dir):
@@ -167,8 +209,10 @@ def test_dr2_lap_each_fault_ends_in_the_safe_state(faults, dr2_npz, report_dir):
     word = _word(run)
     lt = _lap_t(run)
     if faults.encoder_fault_at_s is None:          # the cause is gone: resumed after the ack
-        assert word[_first(lt >= 36.5)] == 0
-        assert all(_following(run, k, 37.0, 60.0) > 0.95 for k in (1, 2, 3))
+        taken = _first((lt >= 36.0) & (word >> S.ACTIVE & 1 == 0))
+        assert taken is not None and lt[taken] - 36.0 < 0.2
+        back = _resumed_to_frames(run, result, taken)
+        assert all(_following(run, k, back + 0.1, 60.0) > 0.95 for k in (1, 2, 3))
     else:                                          # the encoder stays lost: refused, still safe
         assert S.bit(word[-1], S.ACTIVE) and S.bit(word[-1], S.REFUSED)
 
