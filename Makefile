@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 PYTEST := $(PY) -m pytest
 FUZZ_SECONDS ?= 300
 
-.PHONY: install run test hil-test browser-test fuzz bench lint clean
+.PHONY: install run test hil-test browser-test fuzz bench mutate lint clean
 
 install: $(VENV)/.installed
 
@@ -52,6 +52,14 @@ fuzz: install
 
 bench: install
 	$(PY) -m pytest -q -s tests/bench
+
+# Mutation testing (cosmic-ray, the [mutate] extra) of the modules a verdict rests on, a seeded
+# sample per module under a wall-clock budget each (tests/mutation/targets.toml); not in `make test`.
+# MUTATE_ARGS: e.g. --scale 0.25 for a quick look, --only stl_compiler easyip, --jobs 1.
+MUTATE_ARGS ?=
+mutate: install
+	@$(PY) -c "import cosmic_ray" 2>/dev/null || $(PY) -m pip install --quiet -e '.[mutate]'
+	$(PY) tests/mutation/mutate.py $(MUTATE_ARGS)
 
 lint: install
 	$(PY) -m ruff check plc_emulator hil tests
