@@ -43,6 +43,11 @@ LOOPS = ("compiled", "interpreted")
 AREAS = ("I", "O", "F", "R", "FU", "TP")
 #: the operand areas a tape may record words of, numbered as run_scans reads them
 REC_AREAS = {"R": 0, "O": 1, "F": 2, "I": 3}
+#: the state fields a lock-step tape keeps of each axis, the ones the recording's channels read
+#: (hil.bench.lockstep._recording): piston, chamber pressures, spool; the CMAX's nominal, measured
+#: and target position, its mode and its switch count
+TAPE_S = np.array([L.S_X, L.S_P1, L.S_P2, L.S_SPOOL], dtype=np.int64)
+TAPE_C = np.array([L.C_XN, L.C_XM, L.C_TARGET, L.C_MODE, L.C_SWITCHES], dtype=np.int64)
 
 LOOP_SOURCE = '''
 from hil.control.cmax_compiled import K_FAULT, K_IN, bus_cycle
@@ -54,7 +59,7 @@ from plc_emulator.compiled_functions import rx_push
 def run_scans(k0, k1, t_s, scan_s, I, O, F, R, FU, TP, TEND, STEP, ACTIVE, FAULTS, RX, DG, DGLEN,
               push_lo, push_hi, P, S, C, B, BP, CP, use_cp, K, KF, slots, n_cycles, n_sub, dt_sub,
               record, rec_t, rec_S, rec_C, rec_B, rec_words, rec_status, rec_fault, rec_steps, rec_active,
-              rec_area, rec_index, progs):
+              rec_area, rec_index, progs, tape_s, tape_c):
     """Scans k0..k1-1: arrivals, program, bus exchange, control and physics, one record row each."""
     for k in range(k0, k1):
         for j in range(push_lo[k], push_hi[k]):
@@ -72,8 +77,11 @@ def run_scans(k0, k1, t_s, scan_s, I, O, F, R, FU, TP, TEND, STEP, ACTIVE, FAULT
         t_s += scan_s
         if record:
             rec_t[k] = t_s
-            rec_S[k] = S
-            rec_C[k] = C
+            for i in range(S.shape[0]):
+                for j in range(tape_s.shape[0]):
+                    rec_S[k, i, j] = S[i, tape_s[j]]
+                for j in range(tape_c.shape[0]):
+                    rec_C[k, i, j] = C[i, tape_c[j]]
             rec_B[k] = B
             for j in range(rec_area.shape[0]):
                 a, x = rec_area[j], rec_index[j]
@@ -292,7 +300,7 @@ class CompiledRig:
             rig.BP, self.CP, rig.CP is not None, self.K, self.KF, self.slots, rig.cycles_per_scan, rig.substeps,
             rig.dt_sub, tape is not None,
             rec.t, rec.S, rec.C, rec.B, rec.words, rec.status, rec.fault, rec.steps, rec.active, rec.area, rec.index,
-            self.progs)
+            self.progs, TAPE_S, TAPE_C)
         self.scans += k1 - k0
 
     def time_grid(self, n: int) -> np.ndarray:
@@ -315,7 +323,7 @@ class ArrayTape:
         self.programs = tuple(programs)
         self.row_fields, self.word_fields, self.status_fields = row_fields, tuple(words), status
         self.t = np.zeros(n)
-        self.S, self.C, self.B = np.zeros((n, 3, L.N_S)), np.zeros((n, 3, L.N_C)), np.zeros((n, N_B))
+        self.S, self.C, self.B = np.zeros((n, 3, len(TAPE_S))), np.zeros((n, 3, len(TAPE_C))), np.zeros((n, N_B))
         self.area = np.array([REC_AREAS[a] for a, _ in words.values()], dtype=np.int64)
         self.index = np.array([x for _, x in words.values()], dtype=np.int64)
         self.words = np.zeros((n, len(words)), dtype=np.int64)
@@ -347,7 +355,7 @@ class _NoTape:
 
     def __init__(self):
         z = np.zeros
-        self.t, self.S, self.C, self.B = z(0), z((0, 3, L.N_S)), z((0, 3, L.N_C)), z((0, N_B))
+        self.t, self.S, self.C, self.B = z(0), z((0, 3, len(TAPE_S))), z((0, 3, len(TAPE_C))), z((0, N_B))
         self.words, self.status, self.fault = (z((0, 1), np.int64), z((0, 3), np.int64), z((0, 3), np.int64))
         self.steps, self.active = z((0, 1), np.int64), z((0, 1), np.bool_)
         self.area, self.index = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)

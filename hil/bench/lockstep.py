@@ -19,7 +19,7 @@ from hil.plant import layout as L
 from hil.plant.platform_body import N_B
 from hil.control.cmax import FAULTS
 from hil.cueing.frame import FrameLayout, load_layout
-from hil.bench.compiled_loop import CompiledRig
+from hil.bench.compiled_loop import TAPE_C, TAPE_S, CompiledRig
 from hil.bench.compiled_run import scan_compiled
 from hil.bench.loop_select import choose_loop
 from hil.bench.recorder import Recorder, bench_channels
@@ -156,8 +156,8 @@ class _Tape:
 
     def __init__(self, n: int):
         self.n = 0
-        self.S = np.zeros((n, 3, L.N_S))
-        self.C = np.zeros((n, 3, L.N_C))
+        self.S = np.zeros((n, 3, len(TAPE_S)))   # the fields TAPE_S / TAPE_C of each axis
+        self.C = np.zeros((n, 3, len(TAPE_C)))
         self.B = np.zeros((n, N_B))   # the platform body: heave, roll, pitch and their rates
         self.rows: list[tuple] = []   # ROW_FIELDS
         self.programs: tuple[int, ...] = ()   # the loaded program's Pn, bound on the first add
@@ -188,8 +188,8 @@ class _Tape:
             self.S = np.concatenate([self.S, np.zeros_like(self.S)])
             self.C = np.concatenate([self.C, np.zeros_like(self.C)])
             self.B = np.concatenate([self.B, np.zeros_like(self.B)])
-        self.S[n] = S
-        self.C[n] = C
+        self.S[n] = S[:, TAPE_S]
+        self.C[n] = C[:, TAPE_C]
         self.B[n] = B
         self.rows.append(row)
         self.steps.append(self._pick(cpu.step))
@@ -402,6 +402,8 @@ def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
     meta = {"time_base": "PLC scan", "fault_codes": [None, *FAULTS], "programs": list(tape.programs)}
     rec = Recorder(bench_channels(3, extra=extra), capacity=max(n, 1), metadata=meta)
     S, C, T = tape.S[:n], tape.C[:n], tape.columns()
+    js = {f: j for j, f in enumerate(TAPE_S.tolist())}      # a state field -> its place on the tape
+    jc = {f: j for j, f in enumerate(TAPE_C.tolist())}
     patm = rig.P[:, L.P_PATM]
     cols = {"t_s": T["t"]}
     for i in range(3):
@@ -410,17 +412,17 @@ def _recording(tape: _Tape, rig: VirtualRig, lap_signals: dict) -> Recorder:
         cols[f"a{k}.stroke_cmd_mm"] = T[f"cmd{k}"]
         cols[f"a{k}.frame_byte"] = T[f"r{106 + i}"]
         cols[f"a{k}.setpoint_word"] = T[f"sp{k}"]
-        cols[f"a{k}.nominal_mm"] = C[:, i, L.C_XN] * 1e3
-        cols[f"a{k}.actual_mm"] = C[:, i, L.C_XM] * 1e3
-        cols[f"a{k}.target_mm"] = C[:, i, L.C_TARGET] * 1e3
-        cols[f"a{k}.piston_mm"] = S[:, i, L.S_X] * 1e3
-        cols[f"a{k}.p1_bar"] = (S[:, i, L.S_P1] - patm[i]) / PA_PER_BAR
-        cols[f"a{k}.p2_bar"] = (S[:, i, L.S_P2] - patm[i]) / PA_PER_BAR
+        cols[f"a{k}.nominal_mm"] = C[:, i, jc[L.C_XN]] * 1e3
+        cols[f"a{k}.actual_mm"] = C[:, i, jc[L.C_XM]] * 1e3
+        cols[f"a{k}.target_mm"] = C[:, i, jc[L.C_TARGET]] * 1e3
+        cols[f"a{k}.piston_mm"] = S[:, i, js[L.S_X]] * 1e3
+        cols[f"a{k}.p1_bar"] = (S[:, i, js[L.S_P1]] - patm[i]) / PA_PER_BAR
+        cols[f"a{k}.p2_bar"] = (S[:, i, js[L.S_P2]] - patm[i]) / PA_PER_BAR
         cols[f"a{k}.scon"] = (status & 0xFF).astype(float)
         cols[f"a{k}.spos"] = (status >> 8 & 0xFF).astype(float)
-        cols[f"a{k}.mode"] = C[:, i, L.C_MODE]
-        cols[f"a{k}.switches"] = C[:, i, L.C_SWITCHES]
-        cols[f"a{k}.spool"] = S[:, i, L.S_SPOOL]
+        cols[f"a{k}.mode"] = C[:, i, jc[L.C_MODE]]
+        cols[f"a{k}.switches"] = C[:, i, jc[L.C_SWITCHES]]
+        cols[f"a{k}.spool"] = S[:, i, js[L.S_SPOOL]]
         cols[f"a{k}.fault_code"] = T[f"fault{k}"]
     for p in tape.programs:   # the step index of each program, -1 while it is not active
         cols[f"plc.p{p}_step"] = np.where(T[f"p{p}_active"] != 0, T[f"p{p}_step"], -1.0)
