@@ -10,8 +10,10 @@ For each target of tests/mutation/targets.toml (modules, the tests that judge th
 a wall-clock budget):
 1. a copy of the project under build/mutate/<target>/tree: cosmic-ray changes files in place,
    and the checkout is never touched (a copy cut mid-mutant is thrown away, not restored);
-2. a cosmic-ray session there; a seeded random sample of its mutants is kept, the rest marked
-   skipped; the unmutated tests must pass first (baseline);
+2. a cosmic-ray session there; the mutants inside annotations are marked equivalent (every module
+   here imports ``annotations`` from __future__, so an annotation is never evaluated); a seeded
+   random sample of the others is kept, the rest marked skipped; the unmutated tests must pass
+   first (baseline);
 3. ``cosmic-ray exec`` until done or the budget is spent;
 4. per target: killed, survived, incompetent, timed out and not run, the mutation score
    killed / (killed + survived), and every survivor's file, line and operator, in
@@ -23,6 +25,7 @@ Usage: python tests/mutation/mutate.py [--jobs N] [--only NAME ...] [--scale F] 
 from __future__ import annotations
 
 import argparse
+import ast
 import json
 import os
 import random
@@ -71,21 +74,58 @@ def _config(tree: Path, spec: dict) -> str:
             "[cosmic-ray.distributor]\nname = \"local\"\n")
 
 
-def _sample(session: Path, n: int, seed: int) -> int:
-    """Keep a seeded random sample of n work items (0: all); mark the others skipped. Returns the total."""
+EQUIVALENT = "equivalent: inside an annotation of a module with 'from __future__ import annotations'"
+SAMPLED_OUT = "not in the sample"
+
+
+def _annotation_spans(path: Path) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+    """(start, end) positions of every annotation of a module whose annotations are never evaluated
+    (it imports ``annotations`` from __future__); none otherwise."""
+    tree = ast.parse(path.read_text())
+    lazy = any(isinstance(n, ast.ImportFrom) and n.module == "__future__" and
+               any(a.name == "annotations" for a in n.names) for n in tree.body)
+    if not lazy:
+        return []
+    notes = []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            a = node.args
+            notes += [x.annotation for x in (*a.posonlyargs, *a.args, *a.kwonlyargs, a.vararg, a.kwarg)
+                      if x is not None and x.annotation is not None]
+            notes += [node.returns] if node.returns is not None else []
+        elif isinstance(node, ast.AnnAssign):
+            notes.append(node.annotation)
+    return [((n.lineno, n.col_offset), (n.end_lineno, n.end_col_offset)) for n in notes]
+
+
+def _sample(session: Path, tree: Path, n: int, seed: int) -> tuple[int, int]:
+    """Mark the mutants inside annotations equivalent, then keep a seeded random sample of n of the
+    others (0: all) and mark the rest skipped. Returns (all mutants, equivalent ones)."""
     from cosmic_ray.work_db import WorkDB, use_db
     from cosmic_ray.work_item import WorkerOutcome, WorkResult
+    spans: dict[str, list] = {}
     with use_db(str(session), WorkDB.Mode.open) as db:
-        ids = sorted(item.job_id for item in db.work_items)
-        if n and n < len(ids):
-            keep = set(random.Random(seed).sample(ids, n))
-            db.set_multiple_results([i for i in ids if i not in keep], WorkResult(worker_outcome=WorkerOutcome.SKIPPED))
-        return len(ids)
+        items = sorted(db.work_items, key=lambda w: w.job_id)
+        equivalent = []
+        for item in items:
+            m = item.mutations[0]
+            where = spans.setdefault(str(m.module_path), _annotation_spans(tree / m.module_path))
+            if any(lo <= tuple(m.start_pos) and tuple(m.end_pos) <= hi for lo, hi in where):
+                equivalent.append(item.job_id)
+        if equivalent:
+            db.set_multiple_results(equivalent, WorkResult(worker_outcome=WorkerOutcome.SKIPPED, output=EQUIVALENT))
+        live = [w.job_id for w in items if w.job_id not in set(equivalent)]
+        if n and n < len(live):
+            keep = set(random.Random(seed).sample(live, n))
+            db.set_multiple_results([i for i in live if i not in keep],
+                                    WorkResult(worker_outcome=WorkerOutcome.SKIPPED, output=SAMPLED_OUT))
+        return len(items), len(equivalent)
 
 
 def _results(session: Path) -> tuple[dict, list]:
     from cosmic_ray.work_db import WorkDB, use_db
-    counts = {"killed": 0, "survived": 0, "incompetent": 0, "timed_out": 0, "not_run": 0, "skipped": 0}
+    counts = {"killed": 0, "survived": 0, "incompetent": 0, "timed_out": 0, "not_run": 0, "skipped": 0,
+              "equivalent": 0}
     survivors = []
     with use_db(str(session), WorkDB.Mode.open) as db:
         items = {item.job_id: item for item in db.work_items}
@@ -96,7 +136,7 @@ def _results(session: Path) -> tuple[dict, list]:
             counts["not_run"] += 1
             continue
         if res.worker_outcome == "skipped":
-            counts["skipped"] += 1
+            counts["equivalent" if res.output == EQUIVALENT else "skipped"] += 1
         elif res.test_outcome == "killed":
             counts["timed_out" if res.output and "timeout" in res.output.lower() else "killed"] += 1
         elif res.test_outcome == "survived":
@@ -125,8 +165,9 @@ def run_target(name: str, spec: dict, scale: float, seed: int, log) -> dict:
         cr = [str(Path(sys.executable).with_name("cosmic-ray"))]
         subprocess.run(cr + ["init", str(cfg), str(session)], cwd=tree, env=env, check=True, capture_output=True)
         n = int(round(spec.get("sample", 0) * scale))
-        total = _sample(session, max(n, 1) if spec.get("sample") else 0, seed)
-        log(f"{name}: {total} mutants, running {n or total}, budget {spec['budget_s'] * scale:.0f} s")
+        total, equivalent = _sample(session, tree, max(n, 1) if spec.get("sample") else 0, seed)
+        log(f"{name}: {total} mutants ({equivalent} equivalent: in annotations), running {n or total - equivalent}, "
+            f"budget {spec['budget_s'] * scale:.0f} s")
         base = subprocess.run(cr + ["baseline", str(cfg)], cwd=tree, env=env, capture_output=True, text=True)
         if base.returncode != 0:
             return {"name": name, "error": "the unmutated tests fail (baseline): " + base.stdout[-400:]}
@@ -151,16 +192,17 @@ def _report(results: list[dict], seed: int, scale: float) -> str:
     lines = ["# Mutation testing (`make mutate`)", "",
              f"cosmic-ray, a seeded sample per module (seed {seed}, scale {scale:g}); score = killed / "
              "(killed + survived), a timeout counted as killed.", "",
-             "| target | modules | mutants | run | killed | timed out | survived | incompetent | not run | score |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| target | modules | mutants | in annotations | run | killed | timed out | survived | incompetent | "
+             "not run | score |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         if "error" in r:
-            lines.append(f"| {r['name']} | | | | | | | | | error: {r['error'][:120]} |")
+            lines.append(f"| {r['name']} | | | | | | | | | | error: {r['error'][:120]} |")
             continue
         c = r["counts"]
         run = c["killed"] + c["timed_out"] + c["survived"] + c["incompetent"]
-        lines.append(f"| {r['name']} | {', '.join(r['modules'])} | {r['total']} | {run} | {c['killed']} | "
-                     f"{c['timed_out']} | {c['survived']} | {c['incompetent']} | {c['not_run']} | {r['score']:.0%} |")
+        lines.append(f"| {r['name']} | {', '.join(r['modules'])} | {r['total']} | {c['equivalent']} | {run} | "
+                     f"{c['killed']} | {c['timed_out']} | {c['survived']} | {c['incompetent']} | {c['not_run']} | "
+                     f"{r['score']:.0%} |")
     for r in results:
         if r.get("survivors"):
             lines += ["", f"## Survivors: {r['name']}", ""]

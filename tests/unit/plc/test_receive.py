@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import socket
 
+import pytest
+
 from plc_emulator.net.receive import UdpReceiver
 from plc_helpers import Rig, frame
 
@@ -57,3 +59,23 @@ def test_udp_receiver_on_loopback_socket():
     finally:
         tx.close()
         rx.close()
+
+
+def test_cfm2_receive_area_defaults_and_its_checks_at_load_time():
+    # found by make mutate: the README's receive area (bytes from FW13, 128 of them) and its load-time
+    # checks were not pinned by any test
+    from plc_emulator.functions import UdpReceive
+    from plc_emulator.memory import AREA_WORDS, Memory
+    from plc_emulator.net.receive import QueueReceiver
+    mem, q = Memory(), QueueReceiver()
+    cfm = UdpReceive(mem, q)
+    q.push(bytes(range(1, 131)))                          # 130 bytes: two past the area
+    cfm.call((1024, 4))
+    F = mem.areas["F"]
+    assert F[12] == 0 and F[13] == 0x0201 and F[13 + 63] == (128 << 8 | 127) and F[13 + 64] == 0
+    assert mem.areas["FU"][32] == 128 and cfm.stats.truncated == 1
+    for kwargs in ({"area_bytes": 0}, {"base_flag_word": -1},
+                   {"base_flag_word": AREA_WORDS["F"] - 10, "area_bytes": 22}):   # 11 words from 10 before the end
+        with pytest.raises((ValueError, IndexError)):
+            UdpReceive(Memory(), QueueReceiver(), **kwargs)
+    UdpReceive(Memory(), QueueReceiver(), base_flag_word=AREA_WORDS["F"] - 10, area_bytes=20)   # exactly fits

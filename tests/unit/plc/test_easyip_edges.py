@@ -1,0 +1,59 @@
+"""EasyIP at its edges, each value stated (found by `make mutate`: error codes, the size limit, the
+no-ack flag among others, word masking and the counters survived one-line changes):
+
+- the error code of each refusal by its number (operand 0x01, offset 0x02, size 0x04, string 0x10),
+  a request of exactly MAX_WORDS words served, one more refused;
+- an error is answered unless the request asked for no acknowledgement, whatever its other flags;
+- payload words are masked to 16 bits (0xFFFF stays 0xFFFF) and a trailing odd byte is ignored;
+- a fresh header is 20 zero bytes and fresh counters are zero; one request counts once.
+"""
+from __future__ import annotations
+
+import pytest
+
+from plc_emulator.memory import Memory
+from plc_emulator.net.easyip import (FLAG_NO_ACK, FLAG_OR, HEADER_BYTES, MAX_WORDS, TYPE_FLAG, TYPE_STRING,
+                                     EasyIpStats, Header, handle, pack_packet, unpack_words)
+
+
+def _request(typ: int, offset: int, size: int, flags: int = 0) -> bytes:
+    return pack_packet(Header(flags=flags, counter=7, req_type=typ, req_size=size, req_offset_server=offset))
+
+
+@pytest.mark.parametrize("typ, offset, size, code", [
+    (7, 0, 1, 0x01), (TYPE_FLAG, 65535, 1, 0x02), (TYPE_FLAG, 0, MAX_WORDS + 1, 0x04),
+    (TYPE_STRING, 0, 1, 0x10)], ids=["operand", "offset", "size", "string"])
+def test_each_refusal_answers_with_its_error_code(typ, offset, size, code):
+    answer = handle(_request(typ, offset, size), Memory())
+    assert answer is not None and Header.unpack(answer).error == code and Header.unpack(answer).counter == 7
+
+
+def test_a_request_of_exactly_max_words_is_served():
+    mem = Memory()
+    mem.areas["F"][:MAX_WORDS] = list(range(MAX_WORDS))
+    answer = handle(_request(TYPE_FLAG, 0, MAX_WORDS), mem)
+    assert Header.unpack(answer).error == 0 and unpack_words(answer) == list(range(MAX_WORDS))
+
+
+def test_no_ack_silences_an_error_answer_and_other_flags_do_not():
+    assert handle(_request(7, 0, 1, flags=FLAG_NO_ACK), Memory()) is None
+    for flags in (FLAG_OR, 0x01, 0x08, 0x20):         # any flag but no-ack (and response) is answered
+        answer = handle(_request(7, 0, 1, flags=flags), Memory())
+        assert answer is not None and Header.unpack(answer).error == 0x01, flags
+
+
+def test_words_are_masked_to_16_bits_and_a_trailing_odd_byte_is_ignored():
+    packet = pack_packet(Header(), [0xFFFF, 0x1FFFF, 0x10000, 0x8000])
+    assert unpack_words(packet) == [0xFFFF, 0xFFFF, 0x0000, 0x8000]
+    assert unpack_words(packet + b"\x01") == [0xFFFF, 0xFFFF, 0x0000, 0x8000]
+    mem = Memory()
+    write = pack_packet(Header(send_type=TYPE_FLAG, send_size=1, send_offset=5), [0xFFFF])
+    assert Header.unpack(handle(write, mem)).error == 0 and mem.areas["F"][5] == 0xFFFF
+
+
+def test_fresh_header_and_counters_are_zero_and_one_request_counts_once():
+    assert Header().pack() == bytes(HEADER_BYTES)
+    st = EasyIpStats()
+    assert (st.packets, st.sends, st.requests, st.deferred_calls) == (0, 0, 0, 0)
+    handle(_request(TYPE_FLAG, 0, 2), Memory(), st)
+    assert (st.packets, st.sends, st.requests) == (1, 0, 1)
