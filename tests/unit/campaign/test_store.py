@@ -96,3 +96,19 @@ def test_a_session_killed_before_its_end_still_shows_the_rows_it_wrote(tmp_path,
     with Store(tmp_path) as store:                                       # the driver died: no end_session
         (row,) = store.sessions()
     assert row["recorded"] == 3 and row["finished_at"] is None
+
+
+def test_params_are_stored_as_sorted_json_and_a_nan_value_is_refused(tmp_path, campaign):
+    # found by make mutate: the key order of the stored parameters and the refusal of NaN (not JSON;
+    # a measurement without a value carries None and value_repr) were pinned by no test
+    import json
+    cell = campaign.cells[0]
+    nan = _summary()
+    nan["measurements"] = [dict(nan["measurements"][0], value=float("nan"))]
+    with Store(tmp_path) as store:
+        with pytest.raises(ValueError):
+            store.insert(cell, nan, None)
+        assert store.done_ids() == set()
+        assert store.insert(cell, _summary(), None)
+        text = store.conn.execute("SELECT params FROM runs").fetchone()[0]
+    assert text == json.dumps(json.loads(text), sort_keys=True) and list(json.loads(text)) == sorted(cell.params)

@@ -107,3 +107,20 @@ def test_a_read_only_database_is_refused(tmp_path):
     os.chmod(tmp_path / DB_NAME, 0o444)
     with pytest.raises(StoreError):
         Store(tmp_path)
+
+
+def test_a_database_path_that_cannot_be_opened_is_one_line(tmp_path):
+    (tmp_path / DB_NAME).mkdir()                              # a directory where the file should be
+    with pytest.raises(StoreError, match="cannot use it as the campaign database"):
+        Store(tmp_path)
+
+
+def test_another_schema_names_the_tables_that_differ_and_only_those(tmp_path):
+    d = tmp_path / "db"
+    _real_db(d)
+    c = sqlite3.connect(d / DB_NAME)
+    c.execute("ALTER TABLE runs ADD COLUMN extra TEXT")      # runs differs; meta and measurements do not
+    c.commit()
+    c.close()
+    with pytest.raises(StoreError, match=r"tables runs differ\)"):
+        Store(d)

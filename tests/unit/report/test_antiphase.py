@@ -101,3 +101,23 @@ def test_growth_over_two_seconds_only_is_not_an_instability():
 def test_growth_counts_from_the_first_window():
     r = _stepped([4.0, 6.0, 6.0, 11.0])            # from window 0, 3 s before the last one
     assert r.unstable and (r.from_s, r.reach_s) == (0.0, 3.0)
+
+
+def test_growth_counts_from_10_mm_and_not_below():
+    # the README's "reaches 10 mm", pinned from both sides (the sampled cosines' p2p is 0.99992 of nominal)
+    assert _stepped([4.0, 6.0, 6.0, 10.01]).unstable
+    under = _stepped([4.0, 6.0, 6.0, 9.99])
+    assert not under.unstable and under.max_mm == pytest.approx(9.99, rel=1e-3)
+
+
+def test_the_frequency_is_taken_from_where_the_growth_reached_ten_millimetres():
+    # found by make mutate: a frequency taken after the span instead of within it survived, since the
+    # test signals kept one frequency; here the oscillation is 1.2 Hz for FREQ_SPAN_S after it reaches
+    # 10 mm (about 6 s) and 3 Hz from 17 s on
+    from hil.acceptance.antiphase import FREQ_SPAN_S
+    t = np.arange(0.0, 30.0, DT)
+    amp = np.clip(0.25 * np.exp(t / 2.0), 0.0, 8.0)
+    phase = np.where(t < 17.0, 2 * math.pi * 1.2 * t, 2 * math.pi * 1.2 * 17.0 + 2 * math.pi * 3.0 * (t - 17.0))
+    r = _ap(amp * np.sin(phase), np.zeros_like(t), t)
+    assert r.unstable and r.reach_s + FREQ_SPAN_S <= 17.0
+    assert r.freq_hz == pytest.approx(1.2, abs=0.06)
