@@ -138,7 +138,7 @@ def _results(session: Path) -> tuple[dict, list]:
         if res.worker_outcome == "skipped":
             counts["equivalent" if res.output == EQUIVALENT else "skipped"] += 1
         elif res.test_outcome == "killed":
-            counts["timed_out" if res.output and "timeout" in res.output.lower() else "killed"] += 1
+            counts["timed_out" if res.output == "timeout" else "killed"] += 1   # cosmic-ray says exactly that
         elif res.test_outcome == "survived":
             counts["survived"] += 1
             m = item.mutations[0]

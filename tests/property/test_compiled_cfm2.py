@@ -10,7 +10,7 @@ swap16, signed16 and div16 are compared with the CPU's own over the whole word r
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from plc_emulator import compiled_functions as CF
@@ -37,6 +37,7 @@ def _compiled(flag_words: list[int]):
 
 @settings(max_examples=300, deadline=None)
 @given(_runs, st.lists(st.integers(0, 0xFFFF), min_size=BASE + AREA, max_size=BASE + AREA))
+@example([[bytes(range(AREA))], [bytes(range(AREA + 1))], [bytes(AREA - 1)]], [0xFFFF] * (BASE + AREA))  # the edges
 def test_compiled_cfm2_is_the_python_cfm2_call_by_call(runs, image):
     mem = Memory()
     mem.areas["F"][:len(image)] = image           # what the flag words held before: odd blocks keep a byte

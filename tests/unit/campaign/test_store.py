@@ -112,3 +112,14 @@ def test_params_are_stored_as_sorted_json_and_a_nan_value_is_refused(tmp_path, c
         assert store.insert(cell, _summary(), None)
         text = store.conn.execute("SELECT params FROM runs").fetchone()[0]
     assert text == json.dumps(json.loads(text), sort_keys=True) and list(json.loads(text)) == sorted(cell.params)
+
+
+def test_a_step_cell_row_says_which_step(tmp_path):
+    # found by make mutate: the step column of a step cell was never read back
+    p = tmp_path / "s.yaml"
+    p.write_text("kind: step\nsteps: [{axis: 2, from: 10, to: 70}]\n")
+    cell = load_campaign(p).cells[0]
+    with Store(tmp_path) as store:
+        store.insert(cell, _summary(), None)
+        row = store.conn.execute("SELECT step, lap FROM runs").fetchone()
+    assert tuple(row) == ("axis 2: 10->70 mm", None)

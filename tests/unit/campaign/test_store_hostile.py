@@ -124,3 +124,25 @@ def test_another_schema_names_the_tables_that_differ_and_only_those(tmp_path):
     c.close()
     with pytest.raises(StoreError, match=r"tables runs differ\)"):
         Store(d)
+
+
+@pytest.mark.parametrize("change", ["an older schema version", "a renamed column"])
+def test_an_older_schema_version_or_a_renamed_column_is_refused(tmp_path, change):
+    # found by make mutate: only a newer version (99) and an added column were tried; a version
+    # compared with '>' and columns compared by their types instead of their names passed
+    d = tmp_path / "db"
+    _real_db(d)
+    c = sqlite3.connect(d / DB_NAME)
+    if change == "an older schema version":
+        c.execute("UPDATE meta SET value='0' WHERE key='schema'")
+    else:
+        c.execute("ALTER TABLE runs RENAME COLUMN report TO report_path")    # same type, another name
+    c.commit()
+    c.close()
+    with pytest.raises(StoreError, match="schema version '0'" if "version" in change else "tables runs differ"):
+        Store(d)
+
+
+def test_the_store_creates_its_directory_with_its_parents(tmp_path):
+    with Store(tmp_path / "a" / "b" / "c") as s:
+        assert s.path == tmp_path / "a" / "b" / "c" / DB_NAME and s.path.exists()

@@ -57,3 +57,36 @@ def test_fresh_header_and_counters_are_zero_and_one_request_counts_once():
     assert (st.packets, st.sends, st.requests, st.deferred_calls) == (0, 0, 0, 0)
     handle(_request(TYPE_FLAG, 0, 2), Memory(), st)
     assert (st.packets, st.sends, st.requests) == (1, 0, 1)
+
+
+def test_the_size_limit_is_the_references_256_words():
+    # REFERENCE (EasyIP): at most 256 words per packet (typed in here, not MAX_WORDS of the module)
+    assert Header.unpack(handle(_request(TYPE_FLAG, 0, 256), Memory())).error == 0
+    assert Header.unpack(handle(_request(TYPE_FLAG, 0, 257), Memory())).error == 0x04
+
+
+def test_an_unknown_type_above_string_is_an_operand_error_not_unsupported():
+    for typ in (0x0C, 0x20, 0xFF):
+        assert Header.unpack(handle(_request(typ, 0, 1), Memory())).error == 0x01, typ
+
+
+def test_a_send_whose_payload_is_longer_than_its_size_is_refused_and_changes_nothing():
+    mem = Memory()
+    packet = pack_packet(Header(send_type=TYPE_FLAG, send_size=1, send_offset=5), [0x1234, 0x5678])
+    assert Header.unpack(handle(packet, mem)).error == 0x04 and mem.areas["F"][5] == 0
+
+
+@pytest.mark.parametrize("flags, want", [(0x02, 0xF0F0 | 0x0FF0), (0x04, 0xF0F0 & 0x0FF0), (0, 0x0FF0)],
+                         ids=["or", "and", "plain"])
+def test_or_and_and_sends_combine_with_the_old_word_by_the_references_flag_values(flags, want):
+    # REFERENCE (EasyIP): flag 0x02 OR-s, 0x04 AND-s the sent words into the old ones
+    mem = Memory()
+    mem.areas["F"][7] = 0xF0F0
+    handle(pack_packet(Header(flags=flags, send_type=TYPE_FLAG, send_size=1, send_offset=7), [0x0FF0]), mem)
+    assert mem.areas["F"][7] == want
+
+
+def test_the_client_helpers_send_counter_0_and_no_flags_by_default():
+    from plc_emulator.net.easyip import request_packet, send_packet
+    assert Header.unpack(send_packet(TYPE_FLAG, 3, [1, 2])) == Header(send_type=TYPE_FLAG, send_size=2, send_offset=3)
+    assert Header.unpack(request_packet(TYPE_FLAG, 3, 2)) == Header(req_type=TYPE_FLAG, req_size=2, req_offset_server=3)

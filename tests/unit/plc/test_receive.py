@@ -79,3 +79,4 @@ def test_cfm2_receive_area_defaults_and_its_checks_at_load_time():
         with pytest.raises((ValueError, IndexError)):
             UdpReceive(Memory(), QueueReceiver(), **kwargs)
     UdpReceive(Memory(), QueueReceiver(), base_flag_word=AREA_WORDS["F"] - 10, area_bytes=20)   # exactly fits
+    UdpReceive(Memory(), QueueReceiver(), base_flag_word=0, area_bytes=1)                     # the smallest

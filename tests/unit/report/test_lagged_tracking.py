@@ -108,6 +108,10 @@ def test_lag_longer_than_the_search_stops_at_the_limit():
     t, c, a = _record(0.6, t_end=40.0)
     r = lagged_tracking(t, c, a, max_lag_s=0.4)
     assert r.lag_s == pytest.approx(0.4) and r.lag_at_limit
+    # the lap's own limit, 0.15 s, is 74.999... samples of 2 ms in binary floating point: the search
+    # stops at it, not a sample short (found by make mutate: a floor division there survived)
+    r = lagged_tracking(t, c, a, max_lag_s=0.15)
+    assert r.lag_s == pytest.approx(0.15, abs=1e-9) and r.lag_at_limit
     r0 = lagged_tracking(t, c, c + 0.5)  # no lag, constant offset: lag 0, error the offset
     assert r0.lag_s == 0.0 and not r0.lag_at_limit
     assert r0.rms == pytest.approx(0.5) and r0.max_abs == pytest.approx(0.5)
