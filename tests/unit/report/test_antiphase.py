@@ -121,3 +121,12 @@ def test_the_frequency_is_taken_from_where_the_growth_reached_ten_millimetres():
     r = _ap(amp * np.sin(phase), np.zeros_like(t), t)
     assert r.unstable and r.reach_s + FREQ_SPAN_S <= 17.0
     assert r.freq_hz == pytest.approx(1.2, abs=0.06)
+
+
+def test_a_window_of_a_millimetre_is_not_quiet():
+    # found by make mutate: the quiet threshold (0.5 mm) could triple without a test noticing; a 1 mm
+    # window must start a growth, a 0.4 mm one must not
+    r = _stepped([1.0, 1.2, 1.2, 11.0])
+    assert r.unstable and r.from_s == 0.0 and r.from_mm == pytest.approx(1.0, rel=1e-3)
+    quiet = _stepped([0.4, 1.2, 1.2, 11.0])
+    assert not quiet.unstable

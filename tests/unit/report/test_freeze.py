@@ -182,3 +182,17 @@ def test_only_the_driven_axes_are_judged():
     assert frozen_intervals(rec, (1,)) == []
     (f,) = frozen_intervals(rec, (1, 2))
     assert f.axis == 2 and f.stalled == () and "no program step was seen to stall" in freeze_finding([f], 0.0)
+
+
+def test_intervals_are_one_sentence_per_cause_and_one_per_axis_within_it():
+    # found by make mutate: grouping frozen intervals by any key (not their own) survived; here the
+    # same cause on axes 1 and 2 is one sentence, another cause (after a FAULT) is a second, and a
+    # second interval of axis 1 with the first cause starts a sentence of its own
+    from hil.acceptance.freeze import Frozen
+    a = Frozen(1, 5.0, 6.0, 5.0, 6.0, False, 100, left_at_mm={1: 70.0, 2: 71.0})
+    b = Frozen(2, 5.0, 6.0, 5.0, 6.0, False, 100, left_at_mm={1: 70.0, 2: 71.0})
+    c = Frozen(3, 5.5, 7.0, 5.5, 7.0, False, 150, fault=FaultEdge(3, 5.4, "encoder"), left_at_mm={3: 90.0})
+    d = Frozen(1, 8.0, 9.0, 8.0, 9.0, False, 100, left_at_mm={1: 72.0})
+    text = freeze_finding([a, b, c, d], 0.0)
+    assert text.count("frozen platform:") == 3, text
+    assert "axes 1, 2" in text and "axis 3" in text and text.count("axis 1 ") == 1, text

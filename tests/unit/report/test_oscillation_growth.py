@@ -163,9 +163,22 @@ def test_zero_window_breaks_the_ratio():
 
 def test_bad_arguments():
     t = np.arange(0, 2, DT)
-    with pytest.raises(ValueError, match="window_s"):
-        s.oscillation_growth(t, t, window_s=0.0)
+    for w in (0.0, -1.0):     # a negative window too (found by make mutate: only 0 was tried)
+        with pytest.raises(ValueError, match="window_s"):
+            s.oscillation_growth(t, t, window_s=w)
     with pytest.raises(ValueError, match="max_drop"):
         s.oscillation_growth(t, t, max_drop=1.0)
     with pytest.raises(ValueError, match="increase"):
         s.oscillation_growth(t[::-1], t)
+
+
+def test_a_signal_shorter_than_a_window_is_one_window():
+    # found by make mutate: the count's floor of one window was pinned by no test
+    t = np.arange(0, 0.5, DT)
+    og = s.oscillation_growth(t, np.sin(2 * math.pi * 4.0 * t), window_s=1.0)
+    assert og.window_p2p.size == 1 and 2.0 <= og.window_p2p[0] < 2.5   # the detrended 2 periods
+
+
+def test_a_non_finite_status_names_its_sample():
+    with pytest.raises(ValueError, match="at sample 3"):
+        s.bit([1.0, 2.0, 3.0, float("nan"), 4.0], 0)
