@@ -1,11 +1,15 @@
-"""The `hil` command: the bench's subcommands, each registered by the module that owns it."""
+"""The `hil` command: the bench's subcommands, each registered by the module that owns it.
+
+Building the parser imports only the command modules and what their options need (the standard
+library, the shipped fixtures' paths): a command imports numpy, numba and the rest when it runs, so
+`hil --help` and `hil lap --help` answer at once (tests/unit/test_cli_imports.py).
+"""
 from __future__ import annotations
 
 import argparse
 import importlib
 import os
 import sys
-from importlib import metadata
 
 #: modules that define ``register(subparsers)``; each adds its own subcommands
 COMMAND_MODULES = [
@@ -21,10 +25,22 @@ COMMAND_MODULES = [
 
 def _version() -> str:
     """The installed package's version (pyproject.toml), or 'unknown' when run from a bare checkout."""
+    from importlib import metadata   # only when asked: it costs more than the rest of the parser
     try:
         return metadata.version("motion-hil-bench")
     except metadata.PackageNotFoundError:
         return "unknown"
+
+
+class _VersionAction(argparse.Action):
+    """`--version`: print ``hil VERSION`` and exit, looking the version up only then."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, help="show the installed version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"{parser.prog} {_version()}")   # on stdout, as argparse's own version action does
+        parser.exit()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -34,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Hardware-in-the-loop bench for a 3-DOF pneumatic motion platform. "
         "Exit codes: 0 PASS, 1 FAIL, 2 bad input.",
     )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .config_errors import duration_arg, port_arg
+from .arguments import duration_arg, port_arg
 from .loopback import LoopbackModule
 from .net.easyip_server import EasyIpServer, announce
 from .net.receive import UdpReceiver

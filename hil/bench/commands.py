@@ -6,10 +6,10 @@ import math
 import sys
 from pathlib import Path
 
-from plc_emulator.config_errors import duration_arg
+from plc_emulator.arguments import duration_arg
 from plc_emulator.input_error import InputError
 import hil_fixtures
-from hil.telemetry.laps import LAP_HELP
+from hil.telemetry.lap_names import LAP_HELP
 from hil.stroke_window import STROKE_WINDOW_MM
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
@@ -327,7 +327,6 @@ def cmd_compare(args) -> int:
 
 def register(sub) -> None:
     """Add rig, step-test, lap and bench to the `hil` subcommands."""
-    from hil.rig.virtual_rig import DEFAULT_RIG
     p = sub.add_parser("step-test", help="step-response acceptance of one axis (lock-step)",
                        description="Frames carrying a step (10 -> 70 mm by default) go through the PLC program "
                        "to one simulated axis; measured against seed Fig 3-9..3-11 and Table 3-1.")
@@ -335,7 +334,7 @@ def register(sub) -> None:
                    help="the axis to step, or all: each in turn, reports in REPORT/axis1..3 (default 1)")
     p.add_argument("--from", dest="from_mm", type=int, default=10, help="start stroke 10..130 [mm] (default 10)")
     p.add_argument("--to", dest="to_mm", type=int, default=70, help="target stroke 10..130 [mm] (default 70)")
-    p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
+    p.add_argument("--rig", default=str(hil_fixtures.RIG), help="rig YAML")
     add_load_option(p, "empty")
     add_control_option(p)
     add_cmax_option(p)
@@ -366,7 +365,7 @@ def register(sub) -> None:
     p.add_argument("--program", default=None, type=hil_fixtures.program,
                    help="PLC program: an .awl file or a shipped one (appendix_c, three_axis, three_axis_failsafe; "
                    "default appendix_c for 2dof, three_axis for 3dof)")
-    p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
+    p.add_argument("--rig", default=str(hil_fixtures.RIG), help="rig YAML")
     add_load_option(p, "driver")
     add_control_option(p)
     add_cmax_option(p)

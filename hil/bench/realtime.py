@@ -13,10 +13,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from plc_emulator.config_errors import duration_arg, port_arg
+from plc_emulator.arguments import duration_arg, port_arg
 import hil_fixtures
 
-from hil.bench.realtime_rig import build_realtime_rig
 from hil.bench.commands import EXIT_FAIL, LAP_HELP, _fail, _print_result, _startup_failed, add_control_option, \
     add_fault_options, add_load_option, check_report_dir, startup_failure, faults_from, input_errors
 
@@ -27,6 +26,7 @@ def cmd_rig(args) -> int:
     from plc_emulator.realtime import RealtimeLoop
 
     from hil.acceptance.lap_run import MOVING_AXES, PROGRAMS
+    from hil.bench.realtime_rig import build_realtime_rig
     program = args.program or PROGRAMS[args.platform]
     try:
         faults = faults_from(args)
@@ -117,7 +117,6 @@ def cmd_bench(args) -> int:
 
 def register(sub) -> None:
     """Add `hil rig` and `hil bench`."""
-    from hil.rig.virtual_rig import DEFAULT_RIG
     p = sub.add_parser("rig", help="the virtual rig (PLC emulator + 3 axes + platform) in real time",
                        description="Run the emulated CPX with the PLC program, three simulated CMAX axes and the "
                        "platform in real time. Any sender can drive it over UDP; any EasyIP client can read it. "
@@ -125,7 +124,7 @@ def register(sub) -> None:
     p.add_argument("--program", default=None, type=hil_fixtures.program,
                    help="PLC program: an .awl file or a shipped one (appendix_c, three_axis, three_axis_failsafe; "
                    "default by --platform)")
-    p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML")
+    p.add_argument("--rig", default=str(hil_fixtures.RIG), help="rig YAML")
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
     add_load_option(p, "driver")
     add_control_option(p)
@@ -149,7 +148,7 @@ def register(sub) -> None:
     p.add_argument("--force-unsafe", action="store_true", help="stream even if the virtual run FAILs")
     p.add_argument("--cueing", default=None, help="appendix-d, 3dof or 2dof (default by --platform)")
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
-    p.add_argument("--rig", default=str(DEFAULT_RIG), help="rig YAML for the virtual run")
+    p.add_argument("--rig", default=str(hil_fixtures.RIG), help="rig YAML for the virtual run")
     add_load_option(p, "driver")
     p.add_argument("--duration", type=duration_arg, default=None, help="use only the first S seconds of the lap")
     p.add_argument("--report", default="build/hil/bench", help="report directory")

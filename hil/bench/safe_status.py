@@ -87,7 +87,7 @@ def cmd_safe_status(args) -> int:
 
 def register(sub) -> None:
     """Add `hil safe-status`."""
-    from plc_emulator.config_errors import duration_arg, port_arg
+    from plc_emulator.arguments import duration_arg, port_arg
     p = sub.add_parser("safe-status", help="read (and acknowledge) the fail-safe program's status over EasyIP",
                        description="Reads FW200, the status word of fixtures/plc/three_axis_failsafe.awl, over "
                        "EasyIP and prints what it says (normal operation, or the safe state with its causes). "

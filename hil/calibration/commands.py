@@ -7,8 +7,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 import hil_fixtures
 from hil.bench.commands import EXIT_PASS, _fail
 
@@ -48,6 +46,8 @@ def write_plan(path) -> int:
 
 def cmd_calibrate(args) -> int:
     """Fit, write the identified rig.yaml and the report, print the estimates."""
+    import numpy as np
+
     from plc_emulator.input_error import InputError
     from hil.bench.commands import check_report_dir
     from hil.bench.lockstep import StartupError
@@ -112,7 +112,6 @@ def cmd_calibrate(args) -> int:
 
 def register(sub) -> None:
     """Add `calibrate` to the `hil` subcommands."""
-    from hil.rig.virtual_rig import DEFAULT_RIG
     p = sub.add_parser("calibrate", help="identify a rig's parameters from its recorded traces",
                        description="Replay each trace's commanded strokes on the virtual rig and fit the chosen "
                        "parameters (their prior ranges from --params) so that the simulated actual strokes match the "
@@ -128,7 +127,8 @@ def register(sub) -> None:
                    help="the parameters and their prior ranges, an ensemble file's vary: section with uniform or "
                    f"scale ranges (default fixtures/ensembles/{DEFAULT_PARAMS})")
     p.add_argument("--validate", nargs="*", default=None, metavar="TRACE", help="traces not used in the fit")
-    p.add_argument("--rig", default=str(DEFAULT_RIG), help="the rig YAML the parameters vary (default the shipped)")
+    p.add_argument("--rig", default=str(hil_fixtures.RIG),
+                   help="the rig YAML the parameters vary (default the shipped)")
     p.add_argument("--load", default="empty", metavar="CASE", help="load case of the traces (default empty)")
     p.add_argument("--workers", type=int, default=1, metavar="N", help="processes for the replays (default 1)")
     p.add_argument("--iterations", type=int, default=12, metavar="N",

@@ -6,10 +6,8 @@ import csv
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from plc_emulator.input_error import InputError
-from hil.telemetry.laps import LAP_HELP
+from hil.telemetry.lap_names import LAP_HELP
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -45,6 +43,8 @@ def cmd_send(args) -> int:
 
 def cmd_cue(args) -> int:
     """Offline cueing of a lap into a CSV, one row per 10 ms."""
+    import numpy as np
+
     from hil.cueing.modes import CueingMode
     from hil.telemetry.laps import load_lap
     try:

@@ -17,6 +17,14 @@ NAMED_LAPS = {
     "dr2": Path("dr2_noorinbee") / "raw" / "dr2_r5turbo_noorinbee_final.npz",
 }
 
+#: what a LAP argument may be, for every command's --help (here, not in hil.telemetry.laps, so a
+#: parser does not import the readers and numpy)
+LAP_HELP = ("'synthetic' (the project's generated lap), 'dr2' (the shared DiRT Rally 2.0 lap in $HIL_TELEMETRY_DIR "
+            "or ../shared/telemetry), 'default' (dr2 when there, else synthetic), 'manoeuvre:NAME' (braking, "
+            "lane-change, slalom, bumps), a Codemasters capture (.f32le "
+            "raw float32 packets or dr2_logger .npz), live Codemasters UDP 'udp[:PORT[:SECONDS]]' (default 20777, "
+            "60 s), a physical-units CSV or an X-Sim raw CSV (docs/cueing.md)")
+
 
 def telemetry_dir(env: dict | None = None) -> Path:
     """Where recorded laps live: ``$HIL_TELEMETRY_DIR`` if set, else ``../shared/telemetry``."""

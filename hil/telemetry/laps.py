@@ -15,12 +15,6 @@ from hil.errors import TelemetryError
 from hil.telemetry.stream import (MAX_DURATION_S, MAX_RATE_HZ, MAX_SAMPLES, XSIM_COLUMNS, Stream, csv_header,
                                   read_physical_csv, read_xsim_csv)
 
-#: what a LAP argument may be, for every command's --help
-LAP_HELP = ("'synthetic' (the project's generated lap), 'dr2' (the shared DiRT Rally 2.0 lap in $HIL_TELEMETRY_DIR "
-            "or ../shared/telemetry), 'default' (dr2 when there, else synthetic), 'manoeuvre:NAME' (braking, "
-            "lane-change, slalom, bumps), a Codemasters capture (.f32le "
-            "raw float32 packets or dr2_logger .npz), live Codemasters UDP 'udp[:PORT[:SECONDS]]' (default 20777, "
-            "60 s), a physical-units CSV or an X-Sim raw CSV (docs/cueing.md)")
 #: a live LAP: exactly 'udp', 'udp:PORT' or 'udp:PORT:SECONDS'
 LIVE_LAP = re.compile(r"udp(?::(?P<port>[^:]*)(?::(?P<seconds>[^:]*))?)?")
 

@@ -1,13 +1,11 @@
-"""Small helpers shared by every command: port and duration arguments.
+"""Argument types shared by every command: ports and durations.
 
-Reading config files and showing their values in errors is plc_emulator.yaml_file;
-``yaml_error`` is re-exported here for callers that import it from this module.
+Standard library only: every command's parser imports this, so `--help` stays fast (reading config
+files and showing their values in errors is plc_emulator.yaml_file).
 """
 from __future__ import annotations
 
 import argparse
-
-from .yaml_file import yaml_error as yaml_error  # re-exported
 
 
 def port_arg(text: str) -> int:
