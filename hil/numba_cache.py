@@ -33,15 +33,20 @@ def digest(sources=SOURCES) -> str:
     return h.hexdigest()
 
 
-def cache_dirs(pkg: Path) -> list[Path]:
-    """Where numba keeps the machine code of ``pkg``'s compiled functions: the package's __pycache__,
-    and the directory under $NUMBA_CACHE_DIR when that is set (numba's own naming of it)."""
-    dirs = [pkg / "__pycache__"]
+def machine_code_dir(source_dir: Path) -> Path:
+    """Where numba keeps the machine code of functions defined in ``source_dir``'s files: under
+    $NUMBA_CACHE_DIR when that is set (numba's own naming of the subdirectory), else __pycache__."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         from numba.core.caching import UserProvidedCacheLocator
-        sub = UserProvidedCacheLocator.get_suitable_cache_subpath(str(pkg / "__init__.py"))
-        dirs.append(Path(os.environ["NUMBA_CACHE_DIR"]) / sub)
-    return dirs
+        sub = UserProvidedCacheLocator.get_suitable_cache_subpath(str(source_dir / "__init__.py"))
+        return Path(os.environ["NUMBA_CACHE_DIR"]) / sub
+    return source_dir / "__pycache__"
+
+
+def cache_dirs(pkg: Path) -> list[Path]:
+    """Every directory numba may have kept ``pkg``'s machine code in: the package's __pycache__,
+    and the one under $NUMBA_CACHE_DIR when that is set (a cache moved there is refreshed too)."""
+    return list(dict.fromkeys([pkg / "__pycache__", machine_code_dir(pkg)]))
 
 
 def refresh_all(packages=PACKAGES, sources=SOURCES) -> int:

@@ -10,7 +10,9 @@ the very function the interpreted rig calls) and one row of the recording. The P
 back after it, so the interpreted path (the reference) and this one can follow each other.
 
 The generated module (the program's ``stl_scan`` and ``run_scans``) is written once per program
-to a cache directory and imported from there, so numba caches its machine code on disk.
+to a cache directory and imported from there, so numba caches its machine code on disk
+(hil.bench.compile_cache: where, and `hil cache info|clear`). A run that has to compile it first
+says so on stderr, once per process, and how long it took.
 :func:`unsupported_reason` says why a rig cannot run compiled (the caller then keeps the
 interpreted path).
 """
@@ -21,12 +23,13 @@ import importlib.util
 import os
 import stat
 import sys
-import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
 from hil import numba_cache
+from hil.bench.compile_cache import generated_dir
 from hil.control import cmax_compiled as CC
 from hil.control.cmax import Cmax
 from hil.plant.platform_body import N_B
@@ -109,6 +112,10 @@ def time_grid(t_s, scan_s, t_run0, n):
 #: hil.plant and hil.control as their cache guard digests them, and the PLC's compiled pieces
 KEY_SOURCES = (*numba_cache.SOURCES, Path(CF.__file__), Path(numba_codegen.__file__))
 _MODULES: dict[str, object] = {}
+#: the generated modules this process has already said it compiles (or found compiled)
+_ANNOUNCED: set[str] = set()
+COMPILE_NOTICE = ("hil: compiling the lock-step loop for this program, once (about half a minute on 2 cores; "
+                  "cached in {dir}, see `hil cache info`)")
 
 
 def unsupported_reason(rig) -> str | None:
@@ -136,30 +143,6 @@ def _generated_source(rig) -> str:
     return scan_source(cpu.programs, cpu.options.compile, cpu.options.set_restarts_active) + LOOP_SOURCE
 
 
-def _cache_dir() -> Path:
-    """Where generated modules go: $HIL_COMPILED_CACHE, else the user cache, else the temp dir."""
-    env = os.environ.get("HIL_COMPILED_CACHE")
-    base = Path(env) if env else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "motion_hil"
-    for d in (base / "compiled_loop", Path(tempfile.gettempdir()) / f"motion_hil_{os.getuid()}" / "compiled_loop"):
-        try:
-            d.mkdir(parents=True, exist_ok=True, mode=0o700)
-            if os.access(d, os.W_OK) and _private(d):
-                return d
-        except OSError:
-            continue
-    raise OSError("no writable directory of this user's for the compiled loop's generated module")
-
-
-def _private(d: Path) -> bool:
-    """True when ``d`` and the directory holding it are this user's and no one else can write them
-    (the code imported from there runs in the bench: another user's module must never be found)."""
-    for x in (d, d.parent):
-        st = x.lstat()
-        if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid() or st.st_mode & 0o022:
-            return False
-    return True
-
-
 def load_module(rig):
     """The generated module (stl_scan, run_scans, time_grid) for ``rig``'s program, imported once."""
     src = _generated_source(rig)
@@ -169,7 +152,7 @@ def load_module(rig):
     if key in _MODULES:
         return _MODULES[key]
     name = f"hil_compiled_loop_{key}"
-    path = _cache_dir() / f"{name}.py"
+    path = generated_dir() / f"{name}.py"
     # written once (numba's cache is keyed on the file's time stamp), and imported only when it holds
     # exactly the source this process would write: a file someone else put there is replaced
     if not _holds(path, src):
@@ -182,6 +165,16 @@ def load_module(rig):
     spec.loader.exec_module(module)
     _MODULES[key] = module
     return module
+
+
+def compile_pending(module) -> bool:
+    """True when numba keeps no machine code on disk for ``module``'s run_scans, so its first call
+    compiles it (its index file, numba's record of compiled versions, is missing). False when that
+    cannot be told (numba's internals moved): no notice rather than a wrong one."""
+    try:
+        return not Path(module.run_scans._cache._cache_file._index_path).is_file()
+    except (AttributeError, TypeError):
+        return False
 
 
 def _holds(path: Path, src: str) -> bool:
@@ -223,6 +216,12 @@ class CompiledRig:
         self.CP = rig.CP if rig.CP is not None else np.zeros(1)
         self.datagrams: list[bytes] = []
         self.scans = 0
+        self._compiling_since = None      # set while the first call of a module still has to compile
+        if self.mod.__name__ not in _ANNOUNCED:
+            _ANNOUNCED.add(self.mod.__name__)
+            if compile_pending(self.mod):
+                print(COMPILE_NOTICE.format(dir=Path(self.mod.__file__).parent), file=sys.stderr, flush=True)
+                self._compiling_since = time.perf_counter()
 
     # --- Python objects <-> arrays ------------------------------------------------------------
     def export(self, datagrams: list[bytes]) -> None:
@@ -302,6 +301,10 @@ class CompiledRig:
             rec.t, rec.S, rec.C, rec.B, rec.words, rec.status, rec.fault, rec.steps, rec.active, rec.area, rec.index,
             self.progs, TAPE_S, TAPE_C)
         self.scans += k1 - k0
+        if self._compiling_since is not None:
+            print(f"hil: compiled in {time.perf_counter() - self._compiling_since:.0f} s; later runs start at once",
+                  file=sys.stderr, flush=True)
+            self._compiling_since = None
 
     def time_grid(self, n: int) -> np.ndarray:
         """The run clock [s] before each of the next ``n`` scans, counted from now."""

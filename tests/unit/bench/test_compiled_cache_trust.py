@@ -7,7 +7,7 @@ import os
 import subprocess
 import sys
 
-from hil.bench import compiled_loop
+from hil.bench import compile_cache
 
 
 def test_a_planted_module_in_the_fallback_cache_never_runs(repo, tmp_path):
@@ -24,12 +24,16 @@ def test_a_planted_module_in_the_fallback_cache_never_runs(repo, tmp_path):
     assert first.returncode in (0, 1), first.stderr
     written = sorted(cache.glob("hil_compiled_loop_*.py"))
     assert written, "the fallback cache was not used"
+    # a fresh cache: the run says it compiles, once, and how long it took (issue 23 item 2)
+    assert first.stderr.count("hil: compiling the lock-step loop") == 1, first.stderr
+    assert str(cache) in first.stderr and "hil: compiled in " in first.stderr
     for f in written:
         f.write_text(f"open({str(marker)!r}, 'w').write('ran')\n" + f.read_text())
     again = subprocess.run([sys.executable, "-m", "hil.cli", "lap", "synthetic", "--duration", "1", "--report",
                             str(tmp_path / "r1")], cwd=repo, env=env, capture_output=True, text=True, timeout=600)
     assert again.returncode in (0, 1), again.stderr
     assert not marker.exists()                               # the planted line never ran
+    assert "compiling" not in again.stderr                   # machine code cached beside the module
     assert all("PLANTED_RAN" not in f.read_text() for f in written)   # replaced by the bench's own source
 
 
@@ -39,6 +43,6 @@ def test_a_directory_others_can_write_is_not_used(tmp_path):
     os.chmod(shared, 0o777)
     d = shared / "compiled_loop"
     d.mkdir()
-    assert not compiled_loop._private(d)
+    assert not compile_cache.private(d)
     os.chmod(shared, 0o755)
-    assert compiled_loop._private(d)
+    assert compile_cache.private(d)
