@@ -32,6 +32,9 @@ def test_output_bits_read_from_both_bytes_of_word_0_and_cdir():
     both = fhpp.parse_outputs(fhpp.pack_outputs(ccon=0xFF, cpos=0xFF))
     assert all(both.bit(n) for n in range(16))                      # a bit set in both halves stays set
     assert fhpp.pack_outputs() == bytes(8)                          # nothing set by default
+    full = fhpp.pack_outputs(ccon=0x1FF, cpos=0x1FF, cdir=0x1FF, speed_pct=0x1FF, setpoint=-1)
+    assert full == bytes([0xFF] * 8)                                # every byte whole, masked to 8 bits
+    assert all(fhpp.parse_outputs(full).cdir_bit(n) for n in range(8))
 
 
 def test_inputs_pack_status_bytes_speed_and_position_at_their_limits():

@@ -76,6 +76,31 @@ def test_an_error_row_keeps_its_message(tmp_path, campaign):
     assert row["outcome"] == "ERROR" and row["error"] == "worker died: KilledWorker" and row["measurements"] == []
 
 
+def test_forgetting_errors_deletes_only_the_error_rows_asked_for(tmp_path, campaign):
+    """`--retry-errors`: the ERROR rows of the given cells go (with their measurements), a PASS row and
+    an ERROR row not asked for stay."""
+    a, b, c = campaign.cells[:3]
+    with Store(tmp_path) as store:
+        store.insert(a, _summary("ERROR", error="x", measurements=[], report=None, exit_code=None), None)
+        store.insert(b, _summary("ERROR", error="y", measurements=[], report=None, exit_code=None), None)
+        store.insert(c, _summary("PASS"), None)
+        assert store.forget_errors([a.id, c.id]) == 1
+        assert store.done_ids() == {b.id, c.id}
+        assert store.forget_errors([a.id]) == 0
+
+
+def test_outcome_counts_compare_strings_by_value(tmp_path, campaign):
+    """Measurements decoded from JSON (a worker's report) carry strings equal to, not the same objects
+    as, the store's own "PASS" / "FAIL" / "INFO"."""
+    base = _summary()["measurements"][0]
+    names = ["".join(["PA", "SS"]), "".join(["FA", "IL"]), "".join(["IN", "FO"]), "".join(["IN", "FO"])]
+    ms = [dict(base, outcome=o, name=f"m{k}") for k, o in enumerate(names)]
+    with Store(tmp_path) as store:
+        store.insert(campaign.cells[0], _summary("FAIL", measurements=ms), None)
+        row = store.rows()[campaign.cells[0].id]
+    assert (row["n_pass"], row["n_fail"], row["n_info"]) == (1, 1, 2)
+
+
 def test_sessions_are_counted(tmp_path, campaign):
     with Store(tmp_path) as store:
         s1 = store.start_session(campaign, "local", None, 4, "1")

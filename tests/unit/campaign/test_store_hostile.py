@@ -126,7 +126,46 @@ def test_another_schema_names_the_tables_that_differ_and_only_those(tmp_path):
         Store(d)
 
 
-@pytest.mark.parametrize("change", ["an older schema version", "a renamed column"])
+def test_damage_only_quick_check_finds_is_refused_as_damaged(tmp_path):
+    """A file SQLite opens and reads the schema of, whose damage only PRAGMA quick_check reports (an
+    overflow page's next-page pointer cut): refused, "damaged" and quick_check's first words."""
+    import struct
+    data = _real_db(tmp_path / "src")
+    for f in (tmp_path / "src").glob(DB_NAME + "-*"):
+        f.unlink()
+    data, page = (tmp_path / "src" / DB_NAME).read_bytes(), 4096
+    for k in range(1, len(data) // page):         # the first page whose cut pointer only quick_check sees
+        blob = bytearray(data)
+        blob[k * page:k * page + 4] = struct.pack(">I", 0)
+        probe = tmp_path / f"probe{k}.sqlite"
+        probe.write_bytes(bytes(blob))
+        c = sqlite3.connect(probe)
+        try:
+            found = c.execute("PRAGMA quick_check").fetchone()[0]
+        except sqlite3.Error:
+            found = "ok"                           # refused before quick_check: not this case
+        finally:
+            c.close()
+        if found != "ok" and "overflow list length" in found:
+            break
+    else:
+        pytest.skip("no page whose damage only quick_check reports in this SQLite's layout")
+    d = tmp_path / "db"
+    d.mkdir()
+    (d / DB_NAME).write_bytes(bytes(blob))
+    with pytest.raises(StoreError, match=r"\(damaged: \*\*\* in database main \*\*\*"):
+        Store(d)
+    assert (d / DB_NAME).read_bytes() == bytes(blob)
+
+
+def test_the_store_waits_30_s_for_a_locked_database_by_default(tmp_path):
+    """A second driver's store waits up to 30 s for the first's write lock before it is refused (a
+    cell's insert takes milliseconds; a shorter wait refuses a busy campaign, a longer one hangs)."""
+    with Store(tmp_path) as s:
+        assert s.conn.execute("PRAGMA busy_timeout").fetchone()[0] == 30000
+
+
+@pytest.mark.parametrize("change", ["an older schema version", "a renamed column", "a dropped column"])
 def test_an_older_schema_version_or_a_renamed_column_is_refused(tmp_path, change):
     # found by make mutate: only a newer version (99) and an added column were tried; a version
     # compared with '>' and columns compared by their types instead of their names passed
@@ -135,8 +174,10 @@ def test_an_older_schema_version_or_a_renamed_column_is_refused(tmp_path, change
     c = sqlite3.connect(d / DB_NAME)
     if change == "an older schema version":
         c.execute("UPDATE meta SET value='0' WHERE key='schema'")
-    else:
+    elif change == "a renamed column":
         c.execute("ALTER TABLE runs RENAME COLUMN report TO report_path")    # same type, another name
+    else:
+        c.execute("ALTER TABLE runs DROP COLUMN report")                     # fewer columns: named too
     c.commit()
     c.close()
     with pytest.raises(StoreError, match="schema version '0'" if "version" in change else "tables runs differ"):

@@ -90,3 +90,39 @@ def test_the_client_helpers_send_counter_0_and_no_flags_by_default():
     from plc_emulator.net.easyip import request_packet, send_packet
     assert Header.unpack(send_packet(TYPE_FLAG, 3, [1, 2])) == Header(send_type=TYPE_FLAG, send_size=2, send_offset=3)
     assert Header.unpack(request_packet(TYPE_FLAG, 3, 2)) == Header(req_type=TYPE_FLAG, req_size=2, req_offset_server=3)
+
+
+@pytest.mark.parametrize("number, area", [(1, "F"), (2, "I"), (3, "O"), (4, "R"), (5, "TP")])
+def test_each_operand_type_by_the_references_number_reads_its_area(number, area):
+    """REFERENCE: 1 flag word, 2 input word, 3 output word, 4 register, 5 timer preselect (typed in,
+    not taken from the module's constants, which a mutant changes along with the code)."""
+    mem = Memory()
+    mem.areas[area][3:5] = [0x1234, 0xBEEF]
+    answer = handle(_request(number, 3, 2), mem)
+    assert Header.unpack(answer).error == 0 and unpack_words(answer) == [0x1234, 0xBEEF]
+
+
+def test_a_request_may_end_on_an_areas_last_word_and_not_one_past_it():
+    mem = Memory()
+    n = len(mem.areas["F"])
+    mem.areas["F"][n - 1] = 0xABCD
+    answer = handle(_request(TYPE_FLAG, n - 1, 1), mem)
+    assert Header.unpack(answer).error == 0 and unpack_words(answer) == [0xABCD]
+    assert Header.unpack(handle(_request(TYPE_FLAG, n - 1, 2), mem)).error == 0x02
+
+
+def test_a_request_with_a_size_but_no_type_is_an_operand_error_and_a_type_with_size_0_is_checked():
+    assert Header.unpack(handle(_request(0, 0, 3), Memory())).error == 0x01
+    answer = Header.unpack(handle(_request(TYPE_FLAG, 65535, 0), Memory()))
+    assert answer.error == 0x02                   # an offset past the area, even for no words
+
+
+@pytest.mark.parametrize("flags", [0, FLAG_OR, 0x01, 0x08, 0x20])
+def test_a_served_request_is_answered_unless_it_asks_for_no_ack(flags):
+    mem = Memory()
+    mem.areas["F"][0] = 5
+    answer = handle(_request(TYPE_FLAG, 0, 1, flags=flags), mem)
+    assert answer is not None and unpack_words(answer) == [5]
+    stats = EasyIpStats()
+    assert handle(_request(TYPE_FLAG, 0, 1, flags=flags | FLAG_NO_ACK), mem, stats) is None
+    assert stats.requests == 1                    # served all the same, only not answered

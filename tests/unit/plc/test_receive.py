@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import socket
+import time
 
 import pytest
 
@@ -74,9 +75,58 @@ def test_cfm2_receive_area_defaults_and_its_checks_at_load_time():
     F = mem.areas["F"]
     assert F[12] == 0 and F[13] == 0x0201 and F[13 + 63] == (128 << 8 | 127) and F[13 + 64] == 0
     assert mem.areas["FU"][32] == 128 and cfm.stats.truncated == 1
-    for kwargs in ({"area_bytes": 0}, {"base_flag_word": -1},
-                   {"base_flag_word": AREA_WORDS["F"] - 10, "area_bytes": 22}):   # 11 words from 10 before the end
+    for kwargs in ({"area_bytes": 0}, {"base_flag_word": -1}):
+        with pytest.raises(ValueError, match="at least one byte at a non-negative flag word"):
+            UdpReceive(Memory(), QueueReceiver(), **kwargs)
+    for kwargs in ({"base_flag_word": AREA_WORDS["F"] - 10, "area_bytes": 22},    # 11 words from 10 before the end
+                   {"base_flag_word": AREA_WORDS["F"] - 10, "area_bytes": 21}):   # an odd byte needs its word too
         with pytest.raises((ValueError, IndexError)):
             UdpReceive(Memory(), QueueReceiver(), **kwargs)
     UdpReceive(Memory(), QueueReceiver(), base_flag_word=AREA_WORDS["F"] - 10, area_bytes=20)   # exactly fits
     UdpReceive(Memory(), QueueReceiver(), base_flag_word=0, area_bytes=1)                     # the smallest
+
+
+def _rmem_max() -> int | None:
+    try:
+        return int(open("/proc/sys/net/core/rmem_max").read())
+    except (OSError, ValueError):
+        return None
+
+
+def test_the_frame_socket_asks_for_a_one_megabyte_receive_buffer():
+    """A burst of frames while a scan runs must wait in the socket, not be dropped: the receiver asks
+    for 1 MiB; Linux grants min(asked, rmem_max) and reports twice that (socket(7))."""
+    cap = _rmem_max()
+    if cap is None:
+        pytest.skip("no /proc/sys/net/core/rmem_max: the kernel's cap on SO_RCVBUF is unknown here")
+    rx = UdpReceiver("127.0.0.1", 0)
+    try:
+        assert rx.sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF) == 2 * min(1 << 20, cap)
+    finally:
+        rx.close()
+
+
+def test_an_icmp_error_on_the_socket_is_not_data_and_does_not_stop_receiving():
+    """A peer's port unreachable (reported on a connected UDP socket as ECONNREFUSED) ends a drain
+    without raising; the next datagram is received as usual."""
+    peer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    peer.bind(("127.0.0.1", 0))
+    closed = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    closed.bind(("127.0.0.1", 0))
+    closed_port = closed.getsockname()[1]
+    closed.close()                                        # nobody listens there now
+    rx = UdpReceiver("127.0.0.1", 0)
+    try:
+        rx.sock.connect(("127.0.0.1", closed_port))
+        rx.sock.send(b"x")                                # answered by ICMP port unreachable
+        time.sleep(0.2)                                   # the ICMP answer arrives (SO_ERROR would clear it)
+        assert rx.drain() == [] and rx.stats.received == 0
+        rx.sock.connect(peer.getsockname())               # a peer that sends
+        peer.sendto(b"frame", ("127.0.0.1", rx.port))
+        got, deadline = [], time.monotonic() + 2.0
+        while time.monotonic() < deadline and not got:
+            got = rx.drain()
+        assert got == [b"frame"]
+    finally:
+        rx.close()
+        peer.close()

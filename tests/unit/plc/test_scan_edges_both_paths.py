@@ -105,6 +105,7 @@ STEP 0
        LOAD V1 TO O2.15
   IF N N I1.0 THEN SET O3.0 OTHRW SET O3.1
   IF N N N I1.0 THEN SET O4.0 OTHRW SET O4.1
+  IF N N N N I1.0 THEN SET O5.0 OTHRW SET O5.1
   THEN JMP TO 0
 """
 
@@ -115,10 +116,11 @@ def test_a_bit_loaded_false_clears_only_that_bit_and_double_negation_cancels(tmp
     # survived the tests (every word they loaded a bit of had only that bit set)
     b = BothPaths(BIT_EDGES, tmp_path)
     view = _View(b, path)
-    for i, w in ((1, 0xFFFF), (2, 0x0000), (3, 0), (4, 0)):
+    for i, w in ((1, 0xFFFF), (2, 0x0000), (3, 0), (4, 0), (5, 0)):
         b.set_word("O", i, w)
     view.scan(0.0, 0x0001, 0)                      # I1.0 set
     assert view.word("O", 1) == 0xFFFF ^ (1 << 3)  # only bit 3 cleared
     assert view.word("O", 2) == 1 << 15            # only bit 15 set
     assert view.word("O", 3) == 1                  # N N I1.0 is I1.0: true
     assert view.word("O", 4) == 2                  # N N N I1.0 is N I1.0: false
+    assert view.word("O", 5) == 1                  # four: the parity, not "more than two"

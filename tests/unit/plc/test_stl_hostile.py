@@ -193,3 +193,26 @@ def test_hil_commands_exit_2_naming_the_file_line_and_column(command, program, c
     code = hil_main([*command, "--program", str(path), *(["--report", str(tmp_path)] if "lap" in command else [])])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith(f"hil: error: {path}:2:{col}: ") and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("depth", [300, 5000], ids=["syntax-error", "recursion"])
+def test_a_program_object_too_deep_to_compile_names_the_step_it_is_in(depth):
+    """The parser refuses nesting past 32; a program object built by other code (not parsed) that
+    nests deeper still is refused by the compiler in one line naming the STEP's file and line, the
+    first of two steps here (Python's parser limit gives a SyntaxError with its line, recursion a
+    RecursionError without one)."""
+    import dataclasses
+
+    from plc_emulator.stl import ast
+    from plc_emulator.stl.compiler import compile_programs
+    prog = parse_source("STEP 0\n IF I1.0 THEN NOP\nSTEP 1\n THEN NOP\n", "deep.awl")[0]
+    cond = prog.steps[0].sentences[0].cond
+    for _ in range(depth):
+        cond = ast.All((cond,)) if depth < 1000 else ast.Not(ast.All((cond,)))
+    first = dataclasses.replace(prog.steps[0], sentences=[dataclasses.replace(prog.steps[0].sentences[0],
+                                                                              cond=cond)])
+    deep = dataclasses.replace(prog, steps=[first, prog.steps[1]])
+    with pytest.raises(StlError) as exc:
+        compile_programs([deep], {}, {})
+    assert "nested too deeply" in str(exc.value)
+    assert (exc.value.file, exc.value.line) == ("deep.awl", 1)

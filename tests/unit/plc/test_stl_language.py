@@ -186,3 +186,25 @@ def test_too_deep_parentheses_is_a_load_error_not_a_crash():
     with pytest.raises(StlError, match="nested too deeply") as err:
         parse_source(src, "deep.awl")
     assert err.value.file == "deep.awl" and err.value.line == 2
+
+
+class _Recorder:
+    """A function module taking ``n_args`` WITH arguments; records what each call got."""
+
+    def __init__(self, n_args: int):
+        self.n_args, self.calls = n_args, []
+
+    def call(self, args: tuple) -> None:
+        self.calls.append(args)
+
+
+@pytest.mark.parametrize("with_args, expected", [("", ()), (" WITH V7", (7,)), (" WITH V7 WITH R1", (7, 42))],
+                         ids=["none", "one", "two"])
+def test_cfm_passes_its_with_arguments_as_a_tuple_of_words(with_args, expected):
+    """A CFM of no, one or two WITH arguments calls its module with a tuple of that many word values
+    (one argument is a tuple of one, not the bare word)."""
+    fm = _Recorder(len(expected))
+    cpu = Cpu(parse_source(f"STEP 0\n THEN CFM 5{with_args}\n", "t.awl"), functions={5: fm})
+    cpu.memory.areas["R"][1] = 42
+    cpu.scan(0.0)
+    assert fm.calls == [expected]
