@@ -130,3 +130,38 @@ def test_a_window_of_a_millimetre_is_not_quiet():
     assert r.unstable and r.from_s == 0.0 and r.from_mm == pytest.approx(1.0, rel=1e-3)
     quiet = _stepped([0.4, 1.2, 1.2, 11.0])
     assert not quiet.unstable
+
+
+# --- found by the full make mutate run ----------------------------------------------------------
+def test_zero_crossing_frequency_is_about_the_signals_own_mean():
+    """An oscillation about 50 mm (a stroke, not an error about zero) crosses its moving mean."""
+    x = 50.0 + np.sin(2 * math.pi * 1.2 * T)
+    assert zero_crossing_frequency(T, x) == pytest.approx(1.2, abs=0.05)
+
+
+def test_zero_crossing_frequency_needs_a_clock_that_ends_after_it_starts():
+    t = T[:2000].copy()
+    t[-1] = t[0]                                      # the last time stamp back at the first
+    assert math.isnan(zero_crossing_frequency(t, np.sin(2 * math.pi * 1.2 * t)))
+
+
+def test_a_window_holds_its_samples_from_its_start_to_its_end_and_not_the_next():
+    """Windows on jittered time: the sample at the window's end (0.99 s here, inside half a step of
+    1 s) belongs to it, the next one (1.25 s) does not."""
+    from hil.acceptance.antiphase import _windows
+    t = np.array([0.0, 0.25, 0.5, 0.75, 0.99, 1.25, 1.5, 1.75, 2.0])
+    ref = np.zeros_like(t)
+    last_in = np.where(np.arange(t.size) == 4, 3.0, 0.0)     # a spike on the window's last sample
+    first_out = np.where(np.arange(t.size) == 5, 3.0, 0.0)   # a spike on the next window's first
+    assert _windows(t, last_in, ref, np.array([0.0]))[0][0] == 3.0
+    assert _windows(t, first_out, ref, np.array([0.0]))[0][0] == 0.0
+
+
+def test_the_frequency_comes_from_after_the_growth_reached_ten_millimetres_not_before():
+    """3 Hz while it grows (until 5 s), 1.2 Hz from then on: the frequency is the later one."""
+    t = np.arange(0.0, 25.0, DT)
+    amp = np.clip(0.25 * np.exp(t / 2.0), 0.0, 8.0)
+    phase = np.where(t < 5.0, 2 * math.pi * 3.0 * t, 2 * math.pi * 3.0 * 5.0 + 2 * math.pi * 1.2 * (t - 5.0))
+    r = _ap(amp * np.sin(phase), np.zeros_like(t), t)
+    assert r.unstable and r.reach_s >= 5.0
+    assert r.freq_hz == pytest.approx(1.2, abs=0.06)

@@ -196,3 +196,30 @@ def test_intervals_are_one_sentence_per_cause_and_one_per_axis_within_it():
     text = freeze_finding([a, b, c, d], 0.0)
     assert text.count("frozen platform:") == 3, text
     assert "axes 1, 2" in text and "axis 3" in text and text.count("axis 1 ") == 1, text
+
+
+# --- found by the full make mutate run ----------------------------------------------------------
+def test_a_frame_exactly_arrival_s_ago_still_counts_as_arriving():
+    from hil.acceptance.freeze import ARRIVAL_S, arriving
+    assert ARRIVAL_S == 0.1
+    rec = Recorder({"t_s": "s", "plc.frames_received": "1"}, capacity=5)
+    for t, n in ((0.0, 0), (0.1, 1), (0.2, 1), (0.25, 1), (0.3, 1)):   # 0.2 - 0.1 is exactly 0.1
+        rec.append_dict({"t_s": t, "plc.frames_received": n})
+    assert arriving(rec).tolist() == [False, True, True, False, False]
+
+
+def test_a_freeze_to_the_end_lasts_while_frames_arrive_even_refused_ones():
+    """Stalled from 4 s; from 8 s the frames carry 140 mm (refused by the window, so they show
+    nothing) until 10 s: the freeze lasts to the last frame, and its lap times are on the lap clock."""
+    strokes = _strokes(lambda t, k: np.where(t < 8.0, _sine(t, k), 140), 10.0)
+    rec = _recording(strokes, stall_s=4.0)
+    (f,) = frozen_intervals(rec, (1,), lap_start_s=1.0)
+    assert f.to_end and 10.0 - FRAME_S <= f.t_end_s <= 10.0 + 0.1 + SCAN_S
+    assert f.lap_t_end_s == pytest.approx(f.t_end_s - 1.0)
+
+
+def test_following_mask_finds_the_arrivals_itself_when_not_given():
+    from hil.acceptance.freeze import arriving, following_mask
+    rec = _recording(_strokes(_sine, 3.0))
+    assert np.array_equal(following_mask(rec, (1,)), following_mask(rec, (1,), arriving(rec)))
+    assert following_mask(rec, (1,)).any()

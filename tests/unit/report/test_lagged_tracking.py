@@ -147,3 +147,42 @@ def test_200_s_at_2_ms_is_fast():
     r = lagged_tracking(t, c, a, max_lag_s=1.0)
     assert time.process_time() - t0 < 1.0
     assert r.lag_s == pytest.approx(0.3217, abs=0.01 * DT)
+
+
+# --- found by the full make mutate run ----------------------------------------------------------
+def test_one_sample_is_lag_0_and_its_plain_error():
+    r = lagged_tracking([0.0], [1.0], [1.5], max_lag_s=1.0)
+    assert r.lag_s == 0.0 and r.rms == pytest.approx(0.5)
+
+
+def test_the_lag_is_searched_over_half_the_record_at_most():
+    """20 samples, actual = commanded 7 samples late, a search limit of 15 samples: only shifts up to
+    10 (half the record) are tried, so 7 is found; 12 samples late is beyond and is not."""
+    t = np.arange(20) * 0.01
+    c = np.sin(2 * math.pi * 2.0 * t) * 10.0
+    late7 = np.r_[np.zeros(7), c[:-7]]
+    r = lagged_tracking(t, c, late7, max_lag_s=0.15)
+    assert r.lag_s == pytest.approx(0.07, abs=0.001)          # within a tenth of a sample
+    late12 = np.r_[np.zeros(12), c[:-12]]
+    assert lagged_tracking(t, c, late12, max_lag_s=0.15).lag_s <= 0.10 + 1e-9
+
+
+def test_shifts_with_no_common_finite_sample_are_skipped():
+    """actual is known only from sample 15 on, commanded only up to sample 9: shifts 0..5 have no
+    pair, 6..10 do; the answer comes from those, without a division by zero."""
+    t = np.arange(20) * 0.01
+    c = np.where(np.arange(20) <= 9, np.arange(20.0), np.nan)
+    a = np.where(np.arange(20) >= 15, np.arange(20.0) - 8.0, np.nan)    # commanded 8 samples late
+    r = lagged_tracking(t, c, a, max_lag_s=0.15)
+    assert r.lag_s == pytest.approx(0.08, abs=1e-9) and r.rms == pytest.approx(0.0, abs=1e-9)
+
+
+def test_with_gaps_the_sub_sample_lag_comes_from_mean_squares():
+    """A large stroke (so the sums of squares exceed the sample counts) 2.4 samples late, with a
+    gap: the parabola through the mean squares gives 2.4 samples within a tenth."""
+    t = np.arange(0.0, 4.0, DT)
+    c = 70.0 + 60.0 * np.sin(2 * math.pi * 1.5 * t)
+    a = 70.0 + 60.0 * np.sin(2 * math.pi * 1.5 * (t - 2.4 * DT))
+    a[500:520] = np.nan
+    r = lagged_tracking(t, c, a, max_lag_s=0.05)
+    assert r.lag_s == pytest.approx(2.4 * DT, abs=0.1 * DT)

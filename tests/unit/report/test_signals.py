@@ -143,3 +143,36 @@ def test_shape_errors():
         s.enter_and_stay_time([0, 1], [0, 1, 2], 1.0, 0.1)
     with pytest.raises(ValueError, match="band"):
         s.enter_and_stay_time([0, 1], [0, 1], 1.0, -0.1)
+
+
+# --- found by the full make mutate run ----------------------------------------------------------
+def test_first_entry_at_the_first_sample_is_that_samples_time():
+    t = np.array([5.0, 5.5, 6.0, 6.5])
+    assert s.first_entry_time(t, [70.0, 80.0, 90.0, 70.0], 70.0, 1.0) == 5.0
+
+
+def test_an_oscillation_at_the_nyquist_frequency_is_measured():
+    """Alternating samples: the FFT's last bin, where the fit's sine column all but vanishes."""
+    t = np.arange(64) * DT
+    x = 3.0 * (-1.0) ** np.arange(64)
+    osc = s.oscillation(t, x)
+    assert osc.peak_to_peak == pytest.approx(6.0) and osc.freq_hz == pytest.approx(0.5 / DT, rel=0.02)
+
+
+@pytest.mark.parametrize("amp", [1.0, 0.01])
+@pytest.mark.parametrize("off_bins", [0.01, 0.025])
+def test_the_frequency_is_refined_between_the_grid_points(amp, off_bins):
+    """A sine off the fit's grid (its step is 0.05 of an FFT bin; 0.025 is half a step): the
+    parabolic refinement brings the estimate within 0.005 of a bin, whatever the amplitude."""
+    n, dt = 1000, DT
+    df = 1.0 / (n * dt)
+    f = (7.0 + off_bins) * df
+    t = np.arange(n) * dt
+    osc = s.oscillation(t, amp * np.sin(2 * math.pi * f * t))
+    assert abs(osc.freq_hz - f) < 0.005 * df
+
+
+def test_resampled_motion_ends_at_the_last_sample():
+    t = np.array([0.0, 0.013, 0.021, 0.035, 0.04, 0.057, 0.06, 0.071, 0.08, 10.0])
+    tt, x, v, a = s.motion_series(t, np.linspace(0.0, 1.0, t.size), resample_s=0.01)
+    assert tt[0] == 0.0 and tt[-1] == pytest.approx(10.0) and tt.size == 1001
