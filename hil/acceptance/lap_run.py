@@ -107,11 +107,18 @@ def roll_measurements(result, run, platform_joints_m) -> None:
     c, a = delayed[ok], act[ok]
     gain = float(np.dot(a, c) / np.dot(c, c)) if np.dot(c, c) > 0 else float("nan")
     err_deg = np.degrees((a - c) / span_mm)
+    cmd_rms_deg = float(np.sqrt(np.mean(np.degrees(c / span_mm) ** 2))) if c.size else 0.0
     result.measure("roll.cmd_lag_s", lt.lag_s, "s", informational=True,
                    description="best constant lag of stroke2 - stroke3 behind the commanded difference")
-    result.measure("roll.gain", gain, "1", ROLL_GAIN_MIN, None, SRC_ROLL,
-                   description="least-squares gain of actual stroke2 - stroke3 on the commanded difference, "
-                   "lag removed")
+    result.measure("roll.cmd_rms_deg", cmd_rms_deg, "deg", informational=True,
+                   description="RMS of the commanded roll (stroke2 - stroke3 over the rear joints' span)")
+    what = "least-squares gain of actual stroke2 - stroke3 on the commanded difference, lag removed"
+    if cmd_rms_deg >= ROLL_RMS_MAX_DEG:
+        result.measure("roll.gain", gain, "1", ROLL_GAIN_MIN, None, SRC_ROLL, description=what)
+    else:   # a roll that small says nothing through a gain: even 0 would keep the error under its limit
+        result.measure("roll.gain", gain, "1", informational=True,
+                       description=f"{what}; not judged: the commanded roll ({cmd_rms_deg:.3g} deg RMS) is under "
+                       f"roll.error_rms_deg's limit ({ROLL_RMS_MAX_DEG:g} deg), so a gain of 0 would meet it too")
     result.measure("roll.error_rms_deg", float(np.sqrt(np.mean(err_deg ** 2))), "deg", None, ROLL_RMS_MAX_DEG,
                    SRC_ROLL, description="roll from the rear pair, actual - commanded after the lag")
 
