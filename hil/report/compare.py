@@ -10,6 +10,7 @@ import html
 import json
 import math
 import os
+import shutil
 import stat
 from dataclasses import dataclass
 from pathlib import Path
@@ -82,14 +83,26 @@ def rows(runs: list[Run]) -> list[tuple[str, str, list]]:
     return sorted(out, key=lambda row: not any(m is not None and m.outcome == FAIL for m in row[2]))
 
 
+def _num(v: float, signed: bool = False) -> str:
+    """A value as a reader wants it: whole numbers in full (12430 frames, not 1.243e+04), others
+    to 4 significant digits, fixed-point from 10,000 on."""
+    sign = "+" if signed else ""
+    if math.isfinite(v) and v == round(v) and abs(v) < 1e15:
+        return f"{int(v):{sign}d}"
+    if math.isfinite(v) and abs(v) >= 1e4:
+        return f"{v:{sign}.1f}"
+    return f"{v:{sign}.4g}"
+
+
 def _cell(m, first) -> str:
     if m is None:
         return "-"
-    text = f"{m.value:.4g}" + ("!" if m.outcome == FAIL else "")
+    text = _num(m.value) + ("!" if m.outcome == FAIL else "")
     if first is not None and m is not first and math.isfinite(m.value) and math.isfinite(first.value):
         d = m.value - first.value
         if abs(d) > 1e-9 * max(abs(m.value), abs(first.value)):
-            text += f" ({d:+.3g})" if abs(d) < 1000 else f" ({d:+.0f})"
+            shown = round(d) if abs(d) >= 1000 else float(f"{d:.3g}")   # 3 digits of a small change
+            text += f" ({_num(shown, signed=True)})"
     return text
 
 
@@ -98,19 +111,24 @@ def _faults(r: Run) -> str:
     return " faults: " + ", ".join(f"{k}={v}" for k, v in f.items()) if f else ""
 
 
-def render_table(runs: list[Run], width: int = 100) -> str:
-    """The comparison for a terminal: one column per run that fits; '!' marks a FAIL."""
+def render_table(runs: list[Run], width: int | None = None) -> str:
+    """The comparison for a terminal (``width``: $COLUMNS or the terminal's, else 100): one column per
+    run that fits, each as wide as its widest cell, two spaces between; '!' marks a FAIL."""
+    width = width or shutil.get_terminal_size((100, 24)).columns
     table = rows(runs)
     name_w = min(max([len(n) for n, _, _ in table] + [11]), 34)
-    col_w = 17
-    fit = max(1, min(len(runs), (width - name_w - 8) // (col_w + 1)))
-    lines = [f"{r.label}: {r.result.outcome}  {r.result.name}{_faults(r)}  ({r.path})"[:width] for r in runs]
-    head = "MEASUREMENT".ljust(name_w) + "  " + "UNITS".ljust(6) + "".join(r.label.rjust(col_w + 1)
-                                                                            for r in runs[:fit])
-    lines.append(head)
-    for name, units, ms in table:
-        cells = "".join(_cell(m, ms[0]).rjust(col_w + 1) for m in ms[:fit])
-        lines.append(name[:name_w].ljust(name_w) + "  " + units[:6].ljust(6) + cells)
+    cells = [[_cell(m, ms[0]) for m in ms] for _, _, ms in table]
+    col_w = [max([len(r.label)] + [len(row[j]) for row in cells]) + 2 for j, r in enumerate(runs)]
+    fit, used = 0, name_w + 2 + 6
+    while fit < len(runs) and (fit == 0 or used + col_w[fit] <= width):
+        used += col_w[fit]
+        fit += 1
+    lines = [f"{r.label}: {r.result.outcome}  {r.result.name}{_faults(r)}  ({r.path})" for r in runs]
+    lines.append("MEASUREMENT".ljust(name_w) + "  " + "UNITS".ljust(6)
+                 + "".join(r.label.rjust(col_w[j]) for j, r in enumerate(runs[:fit])))
+    for (name, units, _ms), row in zip(table, cells, strict=True):
+        lines.append(name[:name_w].ljust(name_w) + "  " + units[:6].ljust(6)
+                     + "".join(c.rjust(col_w[j]) for j, c in enumerate(row[:fit])))
     if fit < len(runs):
         lines.append(f"({len(runs) - fit} more run(s) in the HTML comparison)")
     lines.append("'!' marks a FAIL; (+x) is the difference to run #1")
