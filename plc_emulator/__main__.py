@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+import hil_fixtures
+
 from .arguments import duration_arg, port_arg
 from .loopback import LoopbackModule
 from .net.easyip_server import EasyIpServer, announce
@@ -23,7 +25,9 @@ def build_parser() -> argparse.ArgumentParser:
         "PLC in real time. Frames arrive on UDP (CFM 2); every operand is readable and writable over "
         "EasyIP. With no module in a slot, its input words keep what EasyIP last wrote, so an EasyIP "
         "client can play the CMAX. Stop with Ctrl-C.")
-    p.add_argument("program", help="the .awl program file")
+    p.add_argument("program", type=hil_fixtures.program,
+                   help="the .awl program file, or a shipped program by name (appendix_c, three_axis, "
+                   "three_axis_failsafe)")
     p.add_argument("--bind", default="127.0.0.1", help="address to bind both sockets (default 127.0.0.1)")
     p.add_argument("--udp-port", type=port_arg, default=None,
                    help="UDP port for frames (default: udp_port of the frame YAML, 1024)")

@@ -79,9 +79,10 @@ def add_cmax_option(p: argparse.ArgumentParser) -> None:
 
 def add_ensemble_options(p: argparse.ArgumentParser) -> None:
     """--ensemble FILE, --workers N: the same acceptance on every variant of the plausible rig (issue 20)."""
-    p.add_argument("--ensemble", default=None, metavar="FILE",
+    p.add_argument("--ensemble", default=None, metavar="FILE", type=hil_fixtures.ensemble,
                    help="run on every variant of an ensemble file (schema ensemble/1, e.g. "
-                   "fixtures/ensembles/plausible.yaml) and report each judged measurement's spread, the share "
+                   "fixtures/ensembles/plausible.yaml, or a shipped one by name: plausible) and report each judged "
+                   "measurement's spread, the share "
                    "of variants that PASS (with a 95 %% Wilson interval) and the varied parameters that drive "
                    "each failure; exit 0 only if every variant PASSes")
     p.add_argument("--workers", type=int, default=1, metavar="N", help="processes for --ensemble (default 1)")

@@ -6,6 +6,8 @@ import shlex
 import sys
 from pathlib import Path
 
+import hil_fixtures
+
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 MAX_WORKERS = 256
 
@@ -86,7 +88,9 @@ def register(sub) -> None:
         "Started again with the same file and DIR, it runs only the cells without a row. Ends with "
         "DIR/index.html and the same summary here.\n"
         "Exit: 0 every cell PASS, 1 a FAIL, an ERROR or cells not run, 2 bad input.")
-    p.add_argument("campaign", metavar="CAMPAIGN.yaml", help="the campaign file (docs/campaign.md)")
+    p.add_argument("campaign", metavar="CAMPAIGN.yaml", type=hil_fixtures.campaign,
+                   help="the campaign file (docs/campaign.md), or a shipped one by name (example, "
+                   "cmax_entries_lap, cmax_entries_steps)")
     p.add_argument("--out", required=True, metavar="DIR", help="results: campaign.sqlite, runs/, index.html")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running Dask scheduler, e.g. tcp://host:8786 (its workers must see DIR at the same path "

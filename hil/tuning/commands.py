@@ -5,6 +5,8 @@ import argparse
 import sys
 from pathlib import Path
 
+import hil_fixtures
+
 from hil.campaign.commands import _workers_arg
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
@@ -55,8 +57,8 @@ def register(sub) -> None:
         "of the start configuration and the chosen trial, and the Pareto front. docs/tuning.md.\n"
         "Exit: 0 the budget done and a feasible configuration written, 1 none feasible or interrupted, "
         "2 bad input.")
-    p.add_argument("tune", metavar="TUNE.yaml",
-                   help="the tuning file (docs/tuning.md; e.g. fixtures/tuning/example.yaml)")
+    p.add_argument("tune", metavar="TUNE.yaml", type=hil_fixtures.tuning,
+                   help="the tuning file (docs/tuning.md), or a shipped one by name (example, poor-2dof)")
     p.add_argument("--out", required=True, metavar="DIR", help="the study and the report: tune.sqlite, tuned.yaml, ...")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running Dask scheduler, e.g. tcp://host:8786 (its workers need this package and the "
