@@ -105,7 +105,10 @@ def _sample(session: Path, tree: Path, n: int, seed: int) -> tuple[int, int]:
     from cosmic_ray.work_item import WorkerOutcome, WorkResult
     spans: dict[str, list] = {}
     with use_db(str(session), WorkDB.Mode.open) as db:
-        items = sorted(db.work_items, key=lambda w: w.job_id)
+        # in source order (job ids are random: sorted by them, every run would sample other mutants)
+        items = sorted(db.work_items, key=lambda w: (str(w.mutations[0].module_path), tuple(w.mutations[0].start_pos),
+                                                     tuple(w.mutations[0].end_pos), w.mutations[0].operator_name,
+                                                     w.mutations[0].occurrence))
         equivalent = []
         for item in items:
             m = item.mutations[0]
