@@ -67,6 +67,20 @@ def cmd_rig(args) -> int:
 
 
 # --- hil bench -------------------------------------------------------------------------------
+def _no_answer(addr: str, port: int, exc: Exception) -> str:
+    return f"no EasyIP answer from {addr}:{port} ({exc}); is the PLC running?"
+
+
+def _probe_plc(addr: str, port: int) -> str | None:
+    """None when the PLC answers an EasyIP read of the CMAX slots, else the error line."""
+    from hil.bench.plc_stream import actual_strokes
+    try:
+        actual_strokes(addr, port)
+    except (OSError, RuntimeError) as exc:
+        return _no_answer(addr, port, exc)
+    return None
+
+
 def cmd_bench(args) -> int:
     """Prove the lap on the virtual rig, then stream it to a PLC and read the axes back over EasyIP."""
     from hil.acceptance.measurement import FAIL
@@ -84,6 +98,9 @@ def cmd_bench(args) -> int:
         addr = check_target(host, args.allow_motion)
         check_report_dir(out_dir)
         mode = args.cueing or DEFAULT_CUEING[args.platform]
+        plc_error = _probe_plc(addr, args.easyip_port)   # before the virtual lap, not after it
+        if plc_error:
+            return _fail(plc_error)
         lap = load_lap(args.lap)    # once: a live lap is captured once, proved, and that capture streamed
         run, virtual = run_lap(lap, mode, args.platform, args.rig, load=args.load, duration_s=args.duration)
     except TargetRefused as exc:
@@ -106,7 +123,7 @@ def cmd_bench(args) -> int:
     try:   # where the PLC's axes are now: the pre-roll starts there (Appendix C parks at 11 mm)
         start = actual_strokes(addr, args.easyip_port)
     except (OSError, RuntimeError) as exc:
-        return _fail(f"no EasyIP answer from {addr}:{args.easyip_port} ({exc}); is the PLC running?")
+        return _fail(f"{_no_answer(addr, args.easyip_port, exc)} (it answered before the virtual lap)")
     ps = stream_to_plc(source, addr, udp_port, args.easyip_port, MOVING_AXES[args.platform], start)
     res = bench_measurements(ps, f"bench {args.lap} -> {addr}:{udp_port} (cueing {mode}, platform {args.platform})",
                              f"{addr}:{udp_port}", args.easyip_port, virtual.outcome, MOVING_AXES[args.platform])

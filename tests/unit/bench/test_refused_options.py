@@ -41,3 +41,26 @@ def test_an_unwritable_report_directory_is_found_before_the_run(command, tmp_pat
     out, err = capsys.readouterr()
     assert f"--report {blocker / 'report'}: cannot write a report there" in err and err.count("\n") == 1, err
     assert out == ""       # nothing was run (a run prints its table, the bench its virtual run first)
+
+
+def test_hil_bench_without_a_plc_says_so_before_the_virtual_lap(tmp_path, capsys):
+    """issue 24: with no PLC running, hil bench spent 19 s on the virtual lap before saying so. Now
+    the EasyIP read comes first: one line, nothing run, no report written (a real socket on loopback
+    that nobody answers)."""
+    import socket
+    import time
+
+    from hil.cli import main
+    quiet = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    quiet.bind(("127.0.0.1", 0))                    # bound and silent: the read times out
+    try:
+        t0 = time.monotonic()
+        code = main(["bench", "synthetic", "--plc", "127.0.0.1:1024", "--easyip-port", str(quiet.getsockname()[1]),
+                     "--allow-motion", "--report", str(tmp_path / "r")])
+        took = time.monotonic() - t0
+    finally:
+        quiet.close()
+    out, err = capsys.readouterr()
+    assert code == 2 and err.count("\n") == 1 and "is the PLC running?" in err
+    assert "virtual rig run first" not in out and not (tmp_path / "r" / "virtual").exists()
+    print(f"refused after {took:.1f} s")            # the read's timeout, not a lap (figure, not asserted)
