@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"t={t:7.1f}s scans/s={rate:7.0f} rx={rs.received} used={rs.delivered} superseded={rs.superseded} "
               f"rejected(truncated={us.truncated} empty={us.empty}) OW130={station.memory.word('OW130')} "
               f"overruns={loop.stats.overruns} missed={loop.stats.missed_scans} "
-              f"easyip_deferred={easyip.stats.deferred_calls}", flush=True)
+              f"easyip_deferred={easyip.stats.deferred_calls}{loop.behind_note()}", flush=True)
 
     print(loop.serve(args.duration, status, (receiver, easyip), lambda: receiver.stats.received), flush=True)
     return 0

@@ -17,6 +17,14 @@ class RealtimeStats:
     overruns: int = 0        # scans started more than one period late (missed slots are skipped)
     missed_scans: int = 0    # the scan slots skipped by those overruns
     max_late_s: float = 0.0
+    seconds: int = 0         # whole seconds run
+    behind_s: int = 0        # of those, the seconds whose scan rate fell under BEHIND_FRACTION of the nominal
+    last_rate: float = math.nan   # scans per second over the last whole second
+
+
+#: a second with fewer scans than this share of 1 / period is behind real time (overruns skip slots,
+#: so the program's timers and the frames' pace no longer match the rig's)
+BEHIND_FRACTION = 0.95
 
 
 class RealtimeLoop:
@@ -65,8 +73,10 @@ class RealtimeLoop:
                 self.stats.missed_scans += k_now - k
                 k = k_now
             k += 1
-            if on_second and t >= next_report:
-                on_second(t)
+            if t >= next_report:
+                self._count_second(t)
+                if on_second:
+                    on_second(t)
                 next_report += 1.0
 
     def serve(self, duration_s: float, on_second, sockets, datagrams) -> str:
@@ -77,8 +87,27 @@ class RealtimeLoop:
         finally:
             for sock in sockets:
                 sock.close()
-        return (f"stopped after {self.stats.scans} scans, {datagrams()} datagrams, {self.stats.overruns} "
-                f"overruns, {self.stats.missed_scans} missed scans (max late {self.stats.max_late_s * 1e3:.2f} ms)")
+        st = self.stats
+        behind = (f"; BEHIND real time in {st.behind_s} of {st.seconds} s (fewer than "
+                  f"{BEHIND_FRACTION * 100:.0f} % of {1 / self.period_s:.0f} scans/s)" if st.behind_s else "")
+        return (f"stopped after {st.scans} scans, {datagrams()} datagrams, {st.overruns} "
+                f"overruns, {st.missed_scans} missed scans (max late {st.max_late_s * 1e3:.2f} ms){behind}")
+
+    def _count_second(self, t_s: float) -> None:
+        scans, t0 = getattr(self, "_second_mark", (0, 0.0))
+        self._second_mark = (self.stats.scans, t_s)
+        st = self.stats
+        st.seconds += 1
+        st.last_rate = (st.scans - scans) / max(t_s - t0, 1e-9)
+        if st.last_rate < BEHIND_FRACTION / self.period_s:
+            st.behind_s += 1
+
+    def behind_note(self) -> str:
+        """'' or a warning that the last whole second ran behind real time (for a status line)."""
+        st = self.stats
+        if not st.last_rate < BEHIND_FRACTION / self.period_s:
+            return ""
+        return f"  BEHIND real time: {st.last_rate:.0f} of {1 / self.period_s:.0f} scans/s"
 
     def stop_on_signals(self) -> None:
         """Let SIGINT (Ctrl-C) and SIGTERM end the run cleanly after the current scan."""

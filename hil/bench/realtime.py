@@ -60,7 +60,7 @@ def cmd_rig(args) -> int:
         pos = " ".join(f"{x * 1e3:6.2f}" for x in st.actual_m)
         print(f"t={t:7.1f}s scans/s={rate:5.0f} rx={udp.stats.received} OW130={rig.station.memory.word('OW130')} "
               f"actual_mm=[{pos}] faults={[a.fault for a in rig.axes]} overruns={loop.stats.overruns} "
-              f"missed={loop.stats.missed_scans}", flush=True)
+              f"missed={loop.stats.missed_scans}{loop.behind_note()}", flush=True)
 
     print(loop.serve(args.duration, status, (udp, easyip), lambda: udp.stats.received), flush=True)
     return 0

@@ -80,10 +80,13 @@ def test_bench_refuses_non_loopback_without_allow_motion(repo, tmp_path):
     assert not (tmp_path / "virtual").exists()
 
 
-def test_bench_refuses_to_stream_when_the_virtual_run_fails(repo, tmp_path):
-    # 3-DOF with independent loops fails on the virtual rig (rear pair): nothing is streamed
-    r = subprocess.run(HIL + ["bench", "--plc", "127.0.0.1:9", "--platform", "3dof", "synthetic", "--duration", "40",
-                              "--report", str(tmp_path)], cwd=repo, capture_output=True, text=True, timeout=300)
+def test_bench_refuses_to_stream_when_the_virtual_run_fails(rig_process, repo, tmp_path):
+    # 3-DOF with independent loops fails on the virtual rig (rear pair): nothing is streamed, although
+    # a PLC answers (the bench asks it first, before the virtual lap)
+    udp, easyip = rig_process
+    r = subprocess.run(HIL + ["bench", "--plc", f"127.0.0.1:{udp}", "--easyip-port", str(easyip), "--platform", "3dof",
+                              "synthetic", "--duration", "40", "--report", str(tmp_path)], cwd=repo,
+                       capture_output=True, text=True, timeout=300)
     assert r.returncode == 1 and "refusing to stream" in r.stderr, r.stdout[-2000:] + r.stderr[-2000:]
     assert (tmp_path / "virtual" / "report.json").exists() and not (tmp_path / "report.json").exists()
 

@@ -1,6 +1,8 @@
 """RealtimeLoop on a fake clock: deadlines, overruns and the scan slots they skip (no real time)."""
 from __future__ import annotations
 
+import pytest
+
 from plc_emulator.realtime import RealtimeLoop
 
 
@@ -54,3 +56,30 @@ def test_no_overrun_when_scans_are_quick():
     loop = RealtimeLoop(lambda t: None, 0.002, [Server()], clock=clock, wait=clock.wait)
     loop.run(0.05)
     assert loop.stats.overruns == 0 and loop.stats.missed_scans == 0 and loop.stats.scans == 25
+
+
+def test_seconds_with_too_few_scans_are_behind_real_time_and_the_summary_says_so():
+    """issue 24: `hil rig` under load ran 357..497 scans/s of 500 with no word of it. From 1 s on each
+    scan takes 2.5 ms (every other slot missed): those seconds are behind, the first is not."""
+    clock, lines = FakeClock(), []
+
+    def step(t: float) -> None:
+        if t >= 1.0:
+            clock.now += 0.0025
+
+    loop = RealtimeLoop(step, 0.002, [Server()], clock=clock, wait=clock.wait)
+    loop.run(3.5, on_second=lambda t: lines.append(loop.behind_note()))
+    st = loop.stats
+    assert st.seconds == 3 and st.behind_s == 2, st
+    assert lines[0] == "" and lines[1].startswith("  BEHIND real time: ") and "of 500 scans/s" in lines[1]
+    assert st.last_rate == pytest.approx(400, rel=0.01)      # one 2.5 ms scan per 2.5 ms
+    summary = loop.serve(0.0, None, (), lambda: 0)
+    assert "BEHIND real time in 2 of 3 s" in summary
+
+
+def test_a_second_at_full_rate_is_not_behind():
+    clock = FakeClock()
+    loop = RealtimeLoop(lambda t: None, 0.002, [Server()], clock=clock, wait=clock.wait)
+    loop.run(2.5)
+    assert loop.stats.seconds == 2 and loop.stats.behind_s == 0 and loop.behind_note() == ""
+    assert "BEHIND" not in loop.serve(0.0, None, (), lambda: 0)
