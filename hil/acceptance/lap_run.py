@@ -12,6 +12,8 @@ from hil.bench.lockstep import RunFaults, run_lockstep
 from hil.perception.fidelity import CHANNELS
 from hil.cueing.realised_pose import simulator_motion
 from hil.perception.stimulus import vehicle_motion
+from hil.cueing.modes import CueingMode
+from hil.cueing.shipped_modes import check_rig_pairing, cueing_mode
 from hil.cueing.source import FrameSource
 from hil.telemetry.lap_names import resolve_lap
 from hil.telemetry.stream import DT_S, Stream
@@ -52,7 +54,9 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
         stream = load_lap(lap)
     if duration_s is not None:
         stream = head(stream, duration_s)
-    source = FrameSource(stream, mode)
+    cueing_obj = mode if isinstance(mode, CueingMode) else cueing_mode(str(mode))
+    check_rig_pairing(getattr(mode, "name", str(mode)), cueing_obj, platform)   # before the cueing runs
+    source = FrameSource(stream, cueing_obj)
     rig = VirtualRig.from_files(program or PROGRAMS[platform], rig_yaml, platform=platform, load=load,
                                 axis_overrides=axis_overrides, control=control)
     frames = list(source)

@@ -9,6 +9,7 @@ from pathlib import Path
 from plc_emulator.arguments import duration_arg
 from plc_emulator.input_error import InputError
 import hil_fixtures
+from hil.cueing.mode_help import RIG_MODE_HELP
 from hil.telemetry.lap_names import LAP_HELP
 from hil.stroke_window import STROKE_WINDOW_MM
 
@@ -359,8 +360,8 @@ def register(sub) -> None:
                        description="Replay a whole lap through a cueing mode, the PLC program, three simulated "
                        "axes and the platform, faster than real time; writes report.json, plots and index.html.")
     p.add_argument("lap", help=LAP_HELP)
-    p.add_argument("--cueing", default=None, help="appendix-d, 3dof or 2dof (default: 2dof for --platform 2dof, "
-                   "appendix-d for 3dof)")
+    p.add_argument("--cueing", default=None, metavar="MODE",
+                   help=f"{RIG_MODE_HELP} (default: 2dof for --platform 2dof, appendix-d for 3dof)")
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"),
                    help="2dof: front actuator only, rear held (the as-built Appendix C); 3dof: all three")
     p.add_argument("--program", default=None, type=hil_fixtures.program,

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from plc_emulator.arguments import duration_arg, port_arg
 import hil_fixtures
+from hil.cueing.mode_help import RIG_MODE_HELP
 
 from hil.bench.commands import EXIT_FAIL, LAP_HELP, _fail, _print_result, _startup_failed, add_control_option, \
     add_fault_options, add_load_option, check_report_dir, startup_failure, faults_from, input_errors
@@ -163,7 +164,7 @@ def register(sub) -> None:
     p.add_argument("--easyip-port", type=port_arg, default=995, help="the PLC's EasyIP port (default 995)")
     p.add_argument("--allow-motion", action="store_true", help="allow a non-loopback target: this moves a rig")
     p.add_argument("--force-unsafe", action="store_true", help="stream even if the virtual run FAILs")
-    p.add_argument("--cueing", default=None, help="appendix-d, 3dof or 2dof (default by --platform)")
+    p.add_argument("--cueing", default=None, metavar="MODE", help=f"{RIG_MODE_HELP} (default by --platform)")
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
     p.add_argument("--rig", default=str(hil_fixtures.RIG), help="rig YAML for the virtual run")
     add_load_option(p, "driver")

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from plc_emulator.input_error import InputError
+from hil.cueing.mode_help import MODE_HELP
 from hil.telemetry.lap_names import LAP_HELP
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
@@ -45,11 +46,11 @@ def cmd_cue(args) -> int:
     """Offline cueing of a lap into a CSV, one row per 10 ms."""
     import numpy as np
 
-    from hil.cueing.modes import CueingMode
+    from hil.cueing.shipped_modes import cueing_mode
     from hil.telemetry.laps import load_lap
     try:
         stream = load_lap(args.lap)
-        res = CueingMode(args.cueing).run(stream)
+        res = cueing_mode(args.cueing).run(stream)
     except InputError as exc:
         return _fail(str(exc))
     out = Path(args.out)
@@ -110,8 +111,8 @@ def register(subparsers) -> None:
     p.add_argument("lap", metavar="LAP", help=LAP_HELP)
     p.add_argument("--to", required=True, metavar="HOST[:PORT]", help="PLC address (port default 1024)")
     p.add_argument("--cueing", default="appendix-d", metavar="MODE",
-                   help="cueing mode: appendix-d (default), 3dof, 2dof, mpc, mpc-2dof, or a mode YAML (e.g. the "
-                   "tuned.yaml of `hil tune`); 6dof drives six legs and cannot be sent")
+                   help=f"cueing mode (default appendix-d): {MODE_HELP}, e.g. the tuned.yaml of `hil tune`; "
+                   "6dof drives six legs and cannot be sent")
     p.add_argument("--allow-motion", action="store_true", help="allow a non-loopback target (a real rig)")
     p.set_defaults(func=cmd_send)
     p = subparsers.add_parser("cue", help="offline cueing of a lap into a CSV (one row per 10 ms)",
@@ -122,7 +123,7 @@ def register(subparsers) -> None:
                                   "Exit: 0 written, 2 bad input."))
     p.add_argument("lap", metavar="LAP", help=LAP_HELP)
     p.add_argument("--cueing", required=True, metavar="MODE",
-                   help="appendix-d, 3dof, 2dof, 6dof, or a path to a mode YAML")
+                   help=MODE_HELP)
     p.add_argument("--out", required=True, metavar="FILE.csv", help="output CSV")
     p.set_defaults(func=cmd_cue)
     p = subparsers.add_parser("fidelity", help="vestibular fidelity of 3dof / 6dof / 2dof on a lap",
@@ -136,9 +137,7 @@ def register(subparsers) -> None:
                    help="comma list of 3dof, 6dof, 2dof (default: the platforms the --cueing modes cue, "
                         "else 3dof,6dof,2dof)")
     p.add_argument("--cueing", default=None, metavar="MODE[,MODE...]",
-                   help="cueing mode per platform, in --platforms order, or one for all: appendix-d, 3dof, "
-                        "2dof, 6dof, mpc, mpc-2dof, a fixtures/cueing name (3dof-tuned, 2dof-tuned) or a "
-                        "mode YAML path; each must cue its platform (default: each platform's own "
-                        "classical mode)")
+                   help=f"cueing mode per platform, in --platforms order, or one for all: {MODE_HELP}; "
+                        "each must cue its platform (default: each platform's own classical mode)")
     p.add_argument("--report", default="report/fidelity", metavar="DIR", help="output directory")
     p.set_defaults(func=cmd_fidelity)

@@ -35,3 +35,13 @@ def cueing_mode(spec: str) -> CueingMode:
 def mode_platform(mode: CueingMode) -> str:
     """The platform a mode cues (appendix-d: the 3-DOF rig)."""
     return "3dof" if isinstance(mode.config, AppendixDConfig) else mode.config.platform
+
+
+def check_rig_pairing(spec: str, mode: CueingMode, platform: str) -> None:
+    """Refuse a mode that cues another platform than the rig's ``platform`` (2dof, 3dof): its strokes
+    mean other legs. appendix-d, the as-built plugin, runs on either (the as-built rig drove only
+    its front actuator with it)."""
+    own = mode_platform(mode)
+    if own != platform and not isinstance(mode.config, AppendixDConfig):
+        raise ModeArgumentError(f"--cueing {spec}: the mode cues the {own} platform, not --platform {platform} "
+                                f"(appendix-d, the as-built plugin, runs on either)")

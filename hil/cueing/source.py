@@ -14,6 +14,7 @@ import numpy as np
 from hil.errors import CueingError
 from hil.cueing.frame import DEFAULT_LAYOUT, FrameLayout, load_layout
 from hil.cueing.modes import STROKE_MAX, STROKE_MIN, CueingMode, CueResult
+from hil.cueing.shipped_modes import cueing_mode
 from hil.telemetry.stream import DT_S, Stream
 from hil.telemetry.laps import load_lap
 from hil import table_5_1 as T51
@@ -63,7 +64,7 @@ class FrameSource:
     def __init__(self, lap: str | Stream, mode: str | CueingMode = "appendix-d",
                  layout: FrameLayout | str = DEFAULT_LAYOUT, ramp: bool = True):
         self.stream = lap if isinstance(lap, Stream) else load_lap(lap)
-        self.mode = mode if isinstance(mode, CueingMode) else CueingMode(mode)
+        self.mode = mode if isinstance(mode, CueingMode) else cueing_mode(str(mode))
         if not self.mode.sendable:
             raise CueingError(f"mode {self.mode.name!r} drives six legs: "
                              "it cannot be sent to the 3-actuator rig")

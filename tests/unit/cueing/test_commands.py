@@ -91,7 +91,7 @@ def test_send_takes_a_mode_yaml_and_refuses_what_cannot_be_sent(tmp_path, capsys
     assert main(["send", "synthetic", "--to", "127.0.0.1:9", "--cueing", "6dof"]) == 2
     assert "cannot be sent" in capsys.readouterr().err
     assert main(["send", "synthetic", "--to", "127.0.0.1:9", "--cueing", "nosuch"]) == 2
-    assert "unknown cueing mode 'nosuch'" in capsys.readouterr().err
+    assert "--cueing: unknown mode 'nosuch'" in capsys.readouterr().err   # one resolver for every command
     # a YAML (as `hil tune` writes) is a mode hil send streams: the frames are that mode's
     lap = tmp_path / "short.csv"
     lap.write_text("t_s,fx_mps2,fy_mps2,fz_mps2,roll_rad,pitch_rad,yaw_rad\n"
