@@ -312,8 +312,10 @@ def _lap_platforms(r: _Reader, doc: dict) -> list:
     return [(v, v) for v in values]
 
 
-def _cueing(r: _Reader, doc: dict) -> list:
-    from hil.cueing.modes import CueingMode
+def _cueing(r: _Reader, doc: dict, platforms: list) -> list:
+    """The cueing axis: each mode resolved as every command resolves it, and paired with every
+    platform of the campaign (a mode that cues another platform is refused here, not in a cell)."""
+    from hil.cueing.shipped_modes import check_rig_pairing, cueing_mode
     out = []
     for i, v in enumerate(r.items(doc, "cueing", [None])):
         key = f"cueing[{i}]"
@@ -323,11 +325,16 @@ def _cueing(r: _Reader, doc: dict) -> list:
         r.string(key, v)
         run_as = str(r.file(key, v)) if v.lower().endswith((".yaml", ".yml")) else v
         try:
-            mode = CueingMode(run_as)
+            mode = cueing_mode(run_as)
         except InputError as exc:
             raise r.error(key, str(exc)) from None
         if not mode.sendable:
             raise r.error(key, f"{v!r} drives six legs: it is for `hil fidelity`, not a lap on the rig")
+        for _label, platform in platforms:
+            try:
+                check_rig_pairing(v, mode, platform)
+            except InputError as exc:
+                raise r.error(key, str(exc)) from None
         out.append((v, {"cueing": v, "run_as": run_as}))
     return out
 
@@ -418,7 +425,7 @@ def _fault_argv(values: dict) -> list[str]:
 def _lap_matrix(r: _Reader, doc: dict):
     laps = _laps(r, doc, "lap")
     platforms = _lap_platforms(r, doc)
-    cueing = _cueing(r, doc)
+    cueing = _cueing(r, doc, platforms)
     rig_text, rig_path = _rig(r, doc)
     program = None
     if doc.get("program") is not None:
