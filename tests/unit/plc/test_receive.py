@@ -130,3 +130,10 @@ def test_an_icmp_error_on_the_socket_is_not_data_and_does_not_stop_receiving():
     finally:
         rx.close()
         peer.close()
+
+
+def test_the_frame_receiver_listens_on_the_seeds_port_by_default():
+    """REFERENCE: the plugin sends its frames to UDP port 1024 (read, not bound: another test or a
+    running emulator may hold the port)."""
+    import inspect
+    assert inspect.signature(UdpReceiver).parameters["port"].default == 1024
