@@ -18,6 +18,9 @@ def test_every_target_names_modules_and_tests_that_exist_with_sane_bounds():
         for path in spec["modules"] + spec["tests"]:
             assert (ROOT / path).is_file(), (name, path)
         assert all(Path(t).name.startswith("test_") for t in spec["tests"]), name
+        for node in spec.get("deselect", []):                  # a test of the target's files, by name
+            file, _, test = node.partition("::")
+            assert file in spec["tests"] and f"def {test}(" in (ROOT / file).read_text(), (name, node)
         assert 0 < spec["timeout_s"] < spec["budget_s"] <= 3600 and spec["sample"] >= 0, name
 
 

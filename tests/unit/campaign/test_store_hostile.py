@@ -187,3 +187,18 @@ def test_an_older_schema_version_or_a_renamed_column_is_refused(tmp_path, change
 def test_the_store_creates_its_directory_with_its_parents(tmp_path):
     with Store(tmp_path / "a" / "b" / "c") as s:
         assert s.path == tmp_path / "a" / "b" / "c" / DB_NAME and s.path.exists()
+
+
+def test_another_databases_tables_are_named_in_at_most_60_characters(tmp_path):
+    """A foreign database with many tables: the one-line refusal lists them, cut to 60 characters."""
+    d = tmp_path / "db"
+    d.mkdir()
+    c = sqlite3.connect(d / DB_NAME)
+    for k in range(30):
+        c.execute(f"CREATE TABLE customers_{k:02d} (id INTEGER)")
+    c.commit()
+    c.close()
+    names = ", ".join(sorted(f"customers_{k:02d}" for k in range(30)))
+    with pytest.raises(StoreError) as err:
+        Store(d)
+    assert f"(another database (tables {names[:60]}))" in str(err.value)

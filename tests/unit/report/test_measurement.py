@@ -132,3 +132,63 @@ def test_limit_tolerance_constants():
     from hil.acceptance import SEED_LIMITS
 
     assert SEED_LIMITS["acceleration_peak_m_s2"].measure("a", 2.000000000000415).outcome == PASS
+
+
+# --- found by the full make mutate run ----------------------------------------------------------
+def test_a_point_limit_low_equal_to_high_is_allowed():
+    """frames.accounting_error is judged 0..0: low == high is a limit, low > high is refused."""
+    assert Measurement("x", 0.0, "1", 0.0, 0.0, SRC).outcome == PASS
+    assert Measurement("x", 1.0, "1", 0.0, 0.0, SRC).outcome == FAIL
+    with pytest.raises(ValueError, match="low 1.0 > high 0.0"):
+        Measurement("x", 0.0, "1", 1.0, 0.0, SRC)
+
+
+def test_the_seeds_limits_by_their_numbers():
+    """Typed in from the seed, not taken from the module (a mutant changes both alike)."""
+    from hil.acceptance import SEED_LIMITS
+    assert (SEED_LIMITS["step_response_s"].low, SEED_LIMITS["step_response_s"].high) == (None, 1.4)
+    assert (SEED_LIMITS["stroke_mm"].low, SEED_LIMITS["stroke_mm"].high) == (10.0, 130.0)
+    assert (SEED_LIMITS["final_error_mm"].low, SEED_LIMITS["final_error_mm"].high) == (-1.0, 1.0)
+    assert SEED_LIMITS["tracking_error_abs_mm"].high == 1.0
+
+
+def test_a_report_of_another_schema_is_refused_newer_or_older():
+    doc = TestResult("x").to_dict()
+    for schema in ("hil-report/2", "hil-report/0", None):
+        with pytest.raises(ValueError, match="report schema"):
+            TestResult.from_dict({**doc, "schema": schema})
+    assert TestResult.from_dict(doc).name == "x"
+
+
+def test_the_table_keeps_its_columns_aligned_and_cuts_at_100_by_default():
+    r = TestResult("lap")
+    r.measure("a", 1.5, "mm", None, 2.0, "seed Table 3-1")
+    r.measure("a_much_longer_name", 123456.0, "m/s^2", -1234.5, 1e6, "seed Table 5-1")   # columns 5, 7, 5 wide
+    r.measure("b", 0.001, "s", informational=True)
+    r.measure("long_source", 1.0, "1", None, 2.0, "x" * 200)
+    from hil.acceptance.measurement import render_table
+    lines = render_table(r).splitlines()                       # the commands' call: the default width
+    assert lines == r.render_table().splitlines()
+    head = lines[1]
+    cols = [head.index(w) for w in ("MEASUREMENT", "UNITS", "SOURCE")]
+    value_end, low_end, high_end = (head.index(w) + len(w) for w in ("VALUE", "LOW", "HIGH"))
+    for line in lines[2:-1]:
+        # left-justified columns start where their headings do, right-justified ones end there
+        assert all(line[c - 2:c] == "  " and line[c] != " " for c in cols[:2]), line
+        assert line[value_end - 1] != " " and line[value_end:value_end + 2] == "  ", line
+        assert line[low_end - 1] != " " and line[high_end - 1] != " ", line
+    # each column as wide as its widest cell: the widest ones stand two spaces apart
+    assert "a_much_longer_name  1.2346e+05  m/s^2  -1234.5  1e+06  seed Table 5-1" in "\n".join(lines)
+    cut = [line for line in lines if "long_source" in line][0]
+    assert len(cut) == 100 and cut.endswith("…")                 # cut to 100 columns, marked
+    assert all(len(line) <= 100 for line in lines)
+    whole = [line for line in lines if line.startswith("PASS") and " a " in line][0]
+    assert not whole.endswith("…")                                # a line that fits is kept whole
+
+
+def test_a_line_exactly_the_width_is_not_cut():
+    r = TestResult("lap")
+    r.measure("m", 1.0, "1", None, 2.0, "s")
+    natural = r.render_table(width=1000).splitlines()[2]
+    assert r.render_table(width=len(natural)).splitlines()[2] == natural
+    assert r.render_table(width=len(natural) - 1).splitlines()[2] == natural[:len(natural) - 2] + "…"
