@@ -177,6 +177,8 @@ def test_the_table_keeps_its_columns_aligned_and_cuts_at_100_by_default():
         assert all(line[c - 2:c] == "  " and line[c] != " " for c in cols[:2]), line
         assert line[value_end - 1] != " " and line[value_end:value_end + 2] == "  ", line
         assert line[low_end - 1] != " " and line[high_end - 1] != " ", line
+        if len(line) > cols[2]:                                 # a row with a source: it starts there too
+            assert line[cols[2] - 2:cols[2]] == "  " and line[cols[2]] != " ", line
     # each column as wide as its widest cell: the widest ones stand two spaces apart
     assert "a_much_longer_name  1.2346e+05  m/s^2  -1234.5  1e+06  seed Table 5-1" in "\n".join(lines)
     cut = [line for line in lines if "long_source" in line][0]
