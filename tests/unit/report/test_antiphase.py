@@ -165,3 +165,10 @@ def test_the_frequency_comes_from_after_the_growth_reached_ten_millimetres_not_b
     r = _ap(amp * np.sin(phase), np.zeros_like(t), t)
     assert r.unstable and r.reach_s >= 5.0
     assert r.freq_hz == pytest.approx(1.2, abs=0.06)
+
+
+def test_the_crossing_frequency_needs_eight_samples():
+    t = np.arange(8) * 0.1
+    x = np.array([1.0, -1.0] * 4)
+    assert math.isfinite(zero_crossing_frequency(t, x))          # 7 crossings in 0.7 s
+    assert math.isnan(zero_crossing_frequency(t[:7], x[:7]))     # seven samples: too few

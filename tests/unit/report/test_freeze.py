@@ -223,3 +223,45 @@ def test_following_mask_finds_the_arrivals_itself_when_not_given():
     rec = _recording(_strokes(_sine, 3.0))
     assert np.array_equal(following_mask(rec, (1,)), following_mask(rec, (1,), arriving(rec)))
     assert following_mask(rec, (1,)).any()
+
+
+def _fault_recording(edge_at: int, n: int = 100) -> Recorder:
+    rec = Recorder({"t_s": "s", "a2.scon": "1", "a2.fault_code": "1"}, capacity=n, metadata={"fault_codes": CODES})
+    for i in range(n):
+        on = i >= edge_at
+        rec.append_dict({"t_s": i * SCAN_S, "a2.scon": 0x13 | (FAULT_BIT if on else 0),
+                         "a2.fault_code": CODES.index("encoder") if on else 0})
+    return rec
+
+
+def test_the_cause_of_a_freeze_is_a_fault_raised_up_to_its_start_and_not_after():
+    from hil.acceptance.freeze import last_fault
+    rec = _fault_recording(50)
+    assert last_fault(rec, 30) is None                           # raised 20 samples after: not the cause
+    edge = last_fault(rec, 50)                                   # raised on the very sample: the cause
+    assert edge == FaultEdge(2, pytest.approx(50 * SCAN_S), "encoder")
+    assert last_fault(rec, 99) == edge
+
+
+def _steps(changes: dict[int, float], n: int = 1500) -> Recorder:
+    rec = Recorder({"t_s": "s", "plc.p4_step": "1"}, capacity=n)
+    v = 0.0
+    for i in range(n):
+        v = changes.get(i, v)
+        rec.append_dict({"t_s": i * SCAN_S, "plc.p4_step": v})
+    return rec
+
+
+def test_a_program_that_steps_after_the_grace_is_not_stalled_and_one_that_stops_is():
+    """P4 steps while live (samples 0..400), the freeze starts at sample 500 (1.0 s): a step 0.2 s
+    into it means P4 was still stepping; a step on the first sample after the 10 ms grace is the
+    value it then stalls on."""
+    from hil.acceptance.freeze import STALL_GRACE_S, stalled_programs
+    assert STALL_GRACE_S == 0.010
+    live = np.zeros(1500, dtype=bool)
+    live[:450] = True
+    early = {i: float(i % 3) for i in range(0, 400, 7)}
+    assert stalled_programs(_steps({**early, 600: 5.0}), 500, 1499, live) == ()
+    first_after_grace = 500 + int(round(STALL_GRACE_S / SCAN_S))    # 1.010 s
+    (stall,) = stalled_programs(_steps({**early, first_after_grace: 5.0}), 500, 1499, live)
+    assert stall.program == 4 and stall.step == 5

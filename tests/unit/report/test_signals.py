@@ -176,3 +176,27 @@ def test_resampled_motion_ends_at_the_last_sample():
     t = np.array([0.0, 0.013, 0.021, 0.035, 0.04, 0.057, 0.06, 0.071, 0.08, 10.0])
     tt, x, v, a = s.motion_series(t, np.linspace(0.0, 1.0, t.size), resample_s=0.01)
     assert tt[0] == 0.0 and tt[-1] == pytest.approx(10.0) and tt.size == 1001
+
+
+def test_the_oscillation_of_noise_never_fails_even_with_its_best_fit_at_the_grids_end():
+    """Seeded white noise: some signals' best-fitting frequency is the last point of the fit's grid,
+    where there is no neighbour to refine with (seeds 7, 114, 164, 171 of these)."""
+    t = np.arange(64) * 0.01
+    for seed in (7, 114, 164, 171, 0, 1):
+        osc = s.oscillation(t, np.random.default_rng(seed).normal(size=64))
+        assert math.isfinite(osc.freq_hz) and osc.peak_to_peak > 0, seed
+
+
+def test_the_oscillation_window_ends_at_t_to():
+    """2 Hz until 4 s, 7 Hz after: over [0, 4] s the frequency is 2 Hz."""
+    t = np.arange(0.0, 8.0, DT)
+    x = np.where(t <= 4.0, np.sin(2 * math.pi * 2.0 * t), np.sin(2 * math.pi * 7.0 * t))
+    assert s.oscillation(t, x, t_to=4.0).freq_hz == pytest.approx(2.0, abs=0.05)
+    assert s.oscillation(t, x, t_from=4.5).freq_hz == pytest.approx(7.0, abs=0.05)
+
+
+def test_a_resampled_grid_ends_at_the_grid_point_nearest_the_last_sample():
+    t = np.array([0.0, 3.0, 6.0, 10.15])
+    assert s.motion_series(t, t, resample_s=0.25)[0][-1] == pytest.approx(10.25)   # 0.10 past, nearer
+    t[-1] = 10.1
+    assert s.motion_series(t, t, resample_s=0.25)[0][-1] == pytest.approx(10.0)    # 0.15 past 10.0
