@@ -58,9 +58,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _parse(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """Parse; an argument the command does not know is reported by that command's parser (its own
+    usage line, not the top level's), with the nearest option it has when one is close."""
+    import difflib
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        command = sub.choices[args.command]
+        options = [o for a in command._actions for o in a.option_strings]
+        near = difflib.get_close_matches(extra[0].split("=", 1)[0], options, n=1, cutoff=0.75)
+        hint = f" (did you mean {near[0]}?)" if near and extra[0].startswith("-") else ""
+        command.error(f"unrecognized arguments: {' '.join(extra)}{hint}")
+    return args
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the `hil` command line; returns the process exit code (0 PASS, 1 FAIL, 2 bad input)."""
-    args = build_parser().parse_args(argv)
+    args = _parse(build_parser(), argv)
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:  # outside a command's own handling (e.g. during set-up): no traceback

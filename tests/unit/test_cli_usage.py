@@ -1,0 +1,27 @@
+"""A misspelt flag is refused by its command's parser, with that command's usage and the option it
+most likely meant (issue 24 item 3: `hil lap --platfrom` printed the top-level usage)."""
+from __future__ import annotations
+
+import pytest
+
+from hil.cli import main
+
+
+@pytest.mark.parametrize("argv, usage, hint", [
+    (["lap", "synthetic", "--platfrom", "3dof"], "usage: hil lap ", "(did you mean --platform?)"),
+    (["step-test", "--axs", "2"], "usage: hil step-test ", "(did you mean --axis?)"),
+    (["campaign", "example", "--out", "x", "--wrokers=2"], "usage: hil campaign ", "(did you mean --workers?)"),
+])
+def test_a_misspelt_flag_gets_its_commands_usage_and_the_nearest_option(argv, usage, hint, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and usage in err and hint in err, err
+    assert "usage: hil [-h]" not in err                      # not the top level's
+
+
+def test_an_unknown_word_is_named_without_a_guess(capsys):
+    with pytest.raises(SystemExit):
+        main(["lap", "synthetic", "surplus"])
+    err = capsys.readouterr().err
+    assert "hil lap: error: unrecognized arguments: surplus" in err and "did you mean" not in err
