@@ -32,6 +32,22 @@ def telemetry_dir(env: dict | None = None) -> Path:
     return Path(value) if value else BESIDE_CHECKOUT
 
 
+def where_looked(env: dict | None = None) -> str:
+    """Where :func:`telemetry_dir` looked and why, for a lap that is not there: the variable, the
+    directory beside this checkout, or (an installed package, no checkout) that the variable is needed."""
+    value = (os.environ if env is None else env).get("HIL_TELEMETRY_DIR")
+    if value:
+        return f"looked in $HIL_TELEMETRY_DIR ({value})"
+    if _in_checkout():
+        return f"looked beside the checkout ({BESIDE_CHECKOUT}); or set HIL_TELEMETRY_DIR"
+    return "this is an installed package, not a checkout: set HIL_TELEMETRY_DIR to the telemetry directory"
+
+
+def _in_checkout() -> bool:
+    """True when this package runs from a source checkout (its pyproject.toml beside the package)."""
+    return (Path(__file__).resolve().parents[2] / "pyproject.toml").is_file()
+
+
 def named_lap(name: str, env: dict | None = None) -> Path | None:
     """The file of a short lap name (``dr2``), or None if ``name`` is not one."""
     rel = NAMED_LAPS.get(name)

@@ -67,8 +67,7 @@ def load_lap(lap: str | Path) -> Stream:
         return _live_udp(lap)
     path = Path(lap)
     if named and not path.exists():
-        raise TelemetryError(path, "the shared recorded lap is not there: put ../shared/telemetry beside the "
-                             "checkout or set HIL_TELEMETRY_DIR")
+        raise TelemetryError(path, f"the shared recorded lap is not there ({lap_names.where_looked()})")
     if not path.exists():
         raise TelemetryError(path, "no such file (LAP is 'synthetic', 'default', 'dr2' or a .npz/.f32le/.csv "
                              "path)")
