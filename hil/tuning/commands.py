@@ -1,13 +1,15 @@
-"""`hil tune TUNE.yaml --out DIR [--scheduler ADDRESS] [--workers N]`."""
+"""`hil tune TUNE.yaml --out DIR [--scheduler ADDRESS] [--workers N] [--trials N]`."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
 import hil_fixtures
 
 from hil.campaign.commands import _workers_arg
+from hil.tuning.budget import MAX_TRIALS
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -21,6 +23,8 @@ def cmd_tune(args) -> int:
     out = Path(args.out)
     try:
         spec = load_tune(args.tune)
+        if args.trials is not None:      # the budget is not part of what a study continues on
+            spec = dataclasses.replace(spec, trials=args.trials)
         res = run_tune(spec, out, args.scheduler, args.workers)
         summary = build_report(spec, open_study(spec, out), out)
     except input_errors() as exc:
@@ -65,4 +69,18 @@ def register(sub) -> None:
                    "laps and cueing files at the same paths); default: an embedded local cluster")
     p.add_argument("--workers", type=_workers_arg, default=None, metavar="N",
                    help="worker processes of the embedded cluster (default: one per core)")
+    p.add_argument("--trials", type=_trials_arg, default=None, metavar="N",
+                   help=f"the budget instead of the file's `trials` (1..{MAX_TRIALS}; a study in DIR continues "
+                   "up to it, as with an edited file)")
     p.set_defaults(func=cmd_tune)
+
+
+def _trials_arg(text: str) -> int:
+    """argparse type: a trial budget 1..MAX_TRIALS."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of trials") from None
+    if not 1 <= n <= MAX_TRIALS:
+        raise argparse.ArgumentTypeError(f"{n} trials: the budget is 1..{MAX_TRIALS}")
+    return n

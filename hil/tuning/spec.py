@@ -17,6 +17,7 @@ from plc_emulator.yaml_file import read_yaml, shown, shown_key, unknown_keys
 
 from hil.campaign.spec import LAP_NAMES, _Reader
 from hil.cueing.config import WashoutConfig, load_config
+from hil.tuning.budget import DEFAULT_TRIALS, MAX_TRIALS
 from hil.tuning.classical_baseline import PARAMS, TUNABLE
 from hil.telemetry.lap_names import named_lap, resolve_lap
 from hil.telemetry.laps import load_lap
@@ -25,10 +26,8 @@ from hil.telemetry.manoeuvres import MANOEUVRES, PREFIX
 KEYS = ("name", "description", "cueing", "platform", "parameters", "training", "validation", "trials", "batch",
         "seed", "startup_trials")
 PLATFORMS = ("2dof", "3dof")
-MAX_TRIALS = 10_000
 MAX_BATCH = 64
 MAX_SEED = 2**31 - 1
-DEFAULT_TRIALS = 32
 DEFAULT_BATCH = 4
 DEFAULT_SEED = 1
 #: random trials before the sampler models the results (TPE's n_startup_trials); a choice for small budgets
