@@ -44,6 +44,26 @@ class _VersionAction(argparse.Action):
         parser.exit()
 
 
+class ParagraphHelpFormatter(argparse.HelpFormatter):
+    """Descriptions wrapped to the terminal, paragraph by paragraph: a line break in the text starts a
+    new paragraph (an 'Exit:' line stays a line), and no line runs past the width."""
+
+    def _fill_text(self, text, width, indent):
+        return "\n".join(super(ParagraphHelpFormatter, self)._fill_text(par, width, indent) if par.strip() else ""
+                         for par in text.splitlines())
+
+
+class _DefaultsParagraphFormatter(ParagraphHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+    """The same, with each option's default shown (for a command that asked for that)."""
+
+
+def _wrap_descriptions(sub) -> None:
+    """Every command's help wraps its description (commands registered it raw or plain)."""
+    for command in sub.choices.values():
+        keep_defaults = issubclass(command.formatter_class, argparse.ArgumentDefaultsHelpFormatter)
+        command.formatter_class = _DefaultsParagraphFormatter if keep_defaults else ParagraphHelpFormatter
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The `hil` argument parser with every registered subcommand."""
     parser = argparse.ArgumentParser(
@@ -55,6 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
+    _wrap_descriptions(sub)
     return parser
 
 

@@ -331,7 +331,8 @@ def register(sub) -> None:
     """Add rig, step-test, lap and bench to the `hil` subcommands."""
     p = sub.add_parser("step-test", help="step-response acceptance of one axis (lock-step)",
                        description="Frames carrying a step (10 -> 70 mm by default) go through the PLC program "
-                       "to one simulated axis; measured against seed Fig 3-9..3-11 and Table 3-1.")
+                       "to one simulated axis; measured against seed Fig 3-9..3-11 and Table 3-1.\n"
+                       "Exit: 0 PASS, 1 FAIL (a measurement, or the start-up), 2 bad input.")
     p.add_argument("--axis", default="1", choices=("1", "2", "3", "all"),
                    help="the axis to step, or all: each in turn, reports in REPORT/axis1..3 (default 1)")
     p.add_argument("--from", dest="from_mm", type=int, default=10, help="start stroke 10..130 [mm] (default 10)")
@@ -351,15 +352,17 @@ def register(sub) -> None:
 
     p = sub.add_parser("compare", help="the measurements of several runs side by side",
                        description="Read the report.json of each REPORT_DIR and print every measurement side by "
-                       "side, with each run's difference to the first; FAILs first. Writes the same as HTML.")
+                       "side, with each run's difference to the first; FAILs first. Writes the same as HTML.\n"
+                       "Exit: 0 written, 2 bad input (a directory without a readable report.json).")
     p.add_argument("reports", nargs="+", metavar="REPORT_DIR", help="report directories (two or more)")
     p.add_argument("--out", default="build/hil/compare", help="where index.html goes (default build/hil/compare)")
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("lap", help="live-lap acceptance on the virtual rig (lock-step)",
                        description="Replay a whole lap through a cueing mode, the PLC program, three simulated "
-                       "axes and the platform, faster than real time; writes report.json, plots and index.html.")
-    p.add_argument("lap", help=LAP_HELP)
+                       "axes and the platform, faster than real time; writes report.json, plots and index.html.\n"
+                       "Exit: 0 PASS, 1 FAIL (a measurement, or the start-up), 2 bad input.")
+    p.add_argument("lap", metavar="LAP", help=LAP_HELP)
     p.add_argument("--cueing", default=None, metavar="MODE",
                    help=f"{RIG_MODE_HELP} (default: 2dof for --platform 2dof, appendix-d for 3dof)")
     p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"),

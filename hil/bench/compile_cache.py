@@ -115,7 +115,7 @@ def register(sub) -> None:
                        "numba's machine code, with file counts and sizes. clear: remove them all; the next "
                        "run compiles afresh (about half a minute on 2 cores) and says so. Directories: "
                        "$HIL_COMPILED_CACHE (else ~/.cache/motion_hil) and $NUMBA_CACHE_DIR (else beside "
-                       "the sources).")
-    p.add_argument("action", nargs="?", default="info", choices=("info", "clear"),
+                       "the sources).\nExit: 0 done, 2 no usable cache directory.")
+    p.add_argument("action", nargs="?", default="info", choices=("info", "clear"), metavar="ACTION",
                    help="info (default) or clear")
     p.set_defaults(func=cmd_cache)

@@ -138,12 +138,15 @@ def register(sub) -> None:
     p = sub.add_parser("rig", help="the virtual rig (PLC emulator + 3 axes + platform) in real time",
                        description="Run the emulated CPX with the PLC program, three simulated CMAX axes and the "
                        "platform in real time. Any sender can drive it over UDP; any EasyIP client can read it. "
-                       "Stop with Ctrl-C.")
+                       "Stop with Ctrl-C.\n"
+                       "Exit: 0 stopped (Ctrl-C, SIGTERM or --duration), 2 bad input.")
     p.add_argument("--program", default=None, type=hil_fixtures.program,
                    help="PLC program: an .awl file or a shipped one (appendix_c, three_axis, three_axis_failsafe; "
                    "default by --platform)")
     p.add_argument("--rig", default=str(hil_fixtures.RIG), help="rig YAML")
-    p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
+    p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"),
+                   help="2dof: front actuator only, rear held (the as-built Appendix C); 3dof: all three "
+                   "(default 2dof)")
     add_load_option(p, "driver")
     add_control_option(p)
     p.add_argument("--bind", default="127.0.0.1", help="address for both sockets (default 127.0.0.1)")
@@ -158,14 +161,18 @@ def register(sub) -> None:
                        description="First runs the lap on the virtual rig and refuses to stream if that FAILs "
                        "(unless --force-unsafe). Then streams frames at 100 Hz to --plc while reading the CMAX "
                        "slots over EasyIP, and reports nominal against actual. A non-loopback target needs "
-                       "--allow-motion. Ctrl-C parks the rig at the 70 mm zero point.")
-    p.add_argument("lap", help=LAP_HELP)
+                       "--allow-motion. Ctrl-C parks the rig at the 70 mm zero point.\n"
+                       "Exit: 0 PASS, 1 FAIL (the virtual run, the bench's measurements, or interrupted), 2 bad "
+                       "input or no PLC answering.")
+    p.add_argument("lap", metavar="LAP", help=LAP_HELP)
     p.add_argument("--plc", required=True, metavar="HOST[:PORT]", help="the PLC's frame address (port 1024)")
     p.add_argument("--easyip-port", type=port_arg, default=995, help="the PLC's EasyIP port (default 995)")
     p.add_argument("--allow-motion", action="store_true", help="allow a non-loopback target: this moves a rig")
     p.add_argument("--force-unsafe", action="store_true", help="stream even if the virtual run FAILs")
     p.add_argument("--cueing", default=None, metavar="MODE", help=f"{RIG_MODE_HELP} (default by --platform)")
-    p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"))
+    p.add_argument("--platform", default="2dof", choices=("2dof", "3dof"),
+                   help="2dof: front actuator only, rear held (the as-built Appendix C); 3dof: all three "
+                   "(default 2dof)")
     p.add_argument("--rig", default=str(hil_fixtures.RIG), help="rig YAML for the virtual run")
     add_load_option(p, "driver")
     p.add_argument("--duration", type=duration_arg, default=None, help="use only the first S seconds of the lap")

@@ -93,7 +93,8 @@ def register(sub) -> None:
                        "EasyIP and prints what it says (normal operation, or the safe state with its causes). "
                        "--ack writes FW201 := 1, the operator's acknowledgement, and waits for the program: "
                        "resumed (exit 0) or refused because a fault persists (exit 1). Acknowledging a "
-                       "non-loopback PLC needs --allow-motion.",
+                       "non-loopback PLC needs --allow-motion.\n"
+                       "Exit: 0 read (and resumed with --ack), 1 refused or no EasyIP answer, 2 bad input.",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--plc", default="127.0.0.1", metavar="HOST", help="the PLC's address")
     p.add_argument("--easyip-port", type=port_arg, default=995, help="the PLC's EasyIP port")

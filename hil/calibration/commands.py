@@ -118,7 +118,8 @@ def register(sub) -> None:
                        "recorded ones (scipy differential_evolution); write a rig.yaml with the identified values "
                        "and their 95 %% intervals as sources, and report the fit and the validation on --validate "
                        "traces. A trace is a CSV with columns t_s, a1..a3.stroke_cmd_mm and a1..a3.actual_mm [s, mm], "
-                       "or a recording.npz of hil bench / lap / step-test, from its first lap frame on.")
+                       "or a recording.npz of hil bench / lap / step-test, from its first lap frame on.\n"
+                       "Exit: 0 written, 2 bad input (a trace, the parameters, or a rig that does not start up).")
     p.add_argument("traces", nargs="*", metavar="TRACE", help="traces to fit")
     p.add_argument("--out", default=None, metavar="RIG_YAML", help="where the identified rig.yaml goes (required)")
     p.add_argument("--plan", default=None, metavar="FILE",

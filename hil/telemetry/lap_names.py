@@ -37,7 +37,7 @@ def where_looked(env: dict | None = None) -> str:
     directory beside this checkout, or (an installed package, no checkout) that the variable is needed."""
     value = (os.environ if env is None else env).get("HIL_TELEMETRY_DIR")
     if value:
-        return f"looked in $HIL_TELEMETRY_DIR ({value})"
+        return f"looked in $HIL_TELEMETRY_DIR ({value}); set HIL_TELEMETRY_DIR to the telemetry directory"
     if _in_checkout():
         return f"looked beside the checkout ({BESIDE_CHECKOUT}); or set HIL_TELEMETRY_DIR"
     return "this is an installed package, not a checkout: set HIL_TELEMETRY_DIR to the telemetry directory"

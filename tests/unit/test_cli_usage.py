@@ -25,3 +25,28 @@ def test_an_unknown_word_is_named_without_a_guess(capsys):
         main(["lap", "synthetic", "surplus"])
     err = capsys.readouterr().err
     assert "hil lap: error: unrecognized arguments: surplus" in err and "did you mean" not in err
+
+
+def _commands():
+    import argparse
+
+    from hil.cli import build_parser
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices
+
+
+@pytest.mark.parametrize("name", sorted(_commands()))
+def test_every_commands_help_is_wrapped_says_its_exit_codes_and_explains_every_option(name, monkeypatch):
+    """issue 24 item 3: descriptions up to 670 characters on one line, Exit: lines in some commands
+    only, options without help, LAP in some commands and lap in others."""
+    monkeypatch.setenv("COLUMNS", "100")
+    command = _commands()[name]
+    text = command.format_help()
+    assert max(len(line) for line in text.splitlines()) <= 100, name
+    assert "\nExit: 0 " in text, name
+    for action in command._actions:
+        if action.option_strings:
+            assert action.help, (name, action.option_strings)
+        elif action.dest != "help":
+            shown = (action.metavar or action.dest).split(".")[0]        # CAMPAIGN.yaml: its suffix as typed
+            assert shown.upper() == shown, (name, action.dest)
