@@ -27,8 +27,12 @@ def report_dir():
 
 
 def pytest_terminal_summary(terminalreporter):
-    """Print the verdict table of every report this run wrote (make hil-test shows them)."""
+    """The verdict of every report this run wrote: its whole table when pytest runs verbose (-v), when
+    a test failed, or when a verdict is not the one its test expects; else one line each, so a green
+    `make test` does not bury pytest's summary under a thousand lines of tables (issue 24)."""
     from hil.acceptance import TestResult, render_table
+    whole = terminalreporter.config.option.verbose > 0 or bool(terminalreporter.stats.get("failed"))
+    quiet: list[str] = []
     shown = set()
     for d, expect in _written:
         f = d / "report.json"
@@ -41,8 +45,18 @@ def pytest_terminal_summary(terminalreporter):
             terminalreporter.write_line(f"{f}: unreadable report ({exc})")
             continue
         label = " (expected FAIL: the test asserts it)" if expect == "FAIL" and result.outcome == "FAIL" else ""
-        terminalreporter.write_sep("-", f"verdict: {d.relative_to(BUILD.parent.parent)}{label}")
+        where = d.relative_to(BUILD.parent.parent)
+        if not whole and result.outcome in (expect, "PASS"):
+            c = result.counts()
+            quiet.append(f"{result.outcome:4s}  {where}  ({c['PASS']} pass, {c['FAIL']} fail){label}")
+            continue
+        terminalreporter.write_sep("-", f"verdict: {where}{label}")
         for line in render_table(result).splitlines():
             terminalreporter.write_line(line)
         for line in result.metadata.get("findings", []):
             terminalreporter.write_line(f"finding: {line}")
+    if quiet:
+        terminalreporter.write_sep("-", f"{len(quiet)} reports as their tests expect (pytest -v prints each table; "
+                                        "the reports are under build/hil/)")
+        for line in quiet:
+            terminalreporter.write_line(line)
