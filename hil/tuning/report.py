@@ -130,6 +130,21 @@ def _code(text) -> str:
     return f"{fence}{pad}{text}{pad}{fence}"
 
 
+def worse_on_validation(s: dict) -> bool:
+    """True when the chosen trial scores worse on the validation laps than the start (the score is
+    lower-is-better)."""
+    ch = s["chosen"]
+    if ch is None:
+        return False
+    a, b = ch["validation"]["score"], s["start"]["validation"]["score"]
+    return a is not None and b is not None and a > b
+
+
+def _weights(w) -> str:
+    """The channel weights as a reader writes them (fx 1, fy 1, ...), not a Python mapping."""
+    return ", ".join(f"{k} {v:g}" for k, v in w.items()) if isinstance(w, dict) else str(w)
+
+
 def render_markdown(s: dict) -> str:
     """report.md: the start and chosen configurations' scores, the Pareto front, the parameters."""
     st, ch = s["start"], s["chosen"]
@@ -139,7 +154,7 @@ def render_markdown(s: dict) -> str:
              f"{s['trials']['failed']} failed, "
              f"{s['trials']['interrupted']} interrupted, budget {s['trials']['budget']}.", "",
              "Fidelity score (lower is better; 0 perfect, 1 a platform at rest): weighted mean over the channels "
-             f"{', '.join(s['score']['channels'])} (weights {s['score']['weights']}) of "
+             f"{', '.join(s['score']['channels'])} (weights {_weights(s['score']['weights'])}) of "
              f"{s['score']['terms']['rmse']} RMSE / RMSE_rest + {s['score']['terms']['corr']} (1 - correlation).", "",
              "| | training score | validation score | workspace used | violating samples (training / validation) |",
              "|---|---|---|---|---|",
@@ -152,6 +167,10 @@ def render_markdown(s: dict) -> str:
                   f"{ch['training']['violation_samples']} / {ch['validation']['violation_samples']} |",
                   f"| `{Path(ch['yaml']).name}` read back | {_fmt(ch['yaml_training']['score'])} | | "
                   f"{_fmt(ch['yaml_training']['workspace'], '.3f')} | {ch['yaml_training']['violation_samples']} |"]
+        if worse_on_validation(s):
+            lines += ["", f"**Worse on the validation laps than the start** ({_fmt(ch['validation']['score'])} "
+                      f"against {_fmt(st['validation']['score'])}): the tuned configuration does not carry over "
+                      "to laps it was not tuned on; widen the training laps or narrow the parameter box."]
     else:
         lines += ["", "**No feasible trial**: no configuration met every hard constraint; nothing written."]
     lines += ["", "Per lap (training score of the start / chosen):", ""]
@@ -192,6 +211,9 @@ def render_terminal(s: dict, out: Path) -> str:
         lines.append("  Pareto front (score / workspace): "
                      + ", ".join(f"#{p['number']} {p['score']:.4f}/{p['workspace']:.3f}" for p in s["pareto"][:8])
                      + (" ..." if len(s["pareto"]) > 8 else ""))
+        if worse_on_validation(s):
+            lines.append(f"  WARNING: worse on the validation laps than the start ({_fmt(ch['validation']['score'])} "
+                         f"against {_fmt(st['validation']['score'])}): it does not carry over")
         lines.append(f"  tuned configuration: {ch['yaml']} (hil lap LAP --cueing {ch['yaml']})")
     lines.append(f"  report: {out / 'index.html'}")
     return "\n".join(lines)
@@ -230,25 +252,38 @@ def _plot(study, front, best, start, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
+def _inline(text: str) -> str:
+    """One line of report.md's Markdown as HTML: escaped, `code` spans and **bold** marked up (the
+    only inline markup report.md writes)."""
+    pieces = re.split(r"(`+)(.+?)\1", text)      # plain, fence, code, plain, fence, code, ...
+    html_parts = []
+    for k in range(0, len(pieces), 3):
+        plain = html.escape(pieces[k])
+        html_parts.append(re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", plain))
+        if k + 2 < len(pieces):
+            html_parts.append(f"<code>{html.escape(pieces[k + 2].strip())}</code>")
+    return "".join(html_parts)
+
+
 def _html(s: dict) -> str:
     """index.html: report.md's content as a plain offline page."""
     body = []
     for line in render_markdown(s).splitlines():
         if line.startswith("# "):
-            body.append(f"<h1>{html.escape(line[2:])}</h1>")
+            body.append(f"<h1>{_inline(line[2:])}</h1>")
         elif line.startswith("## "):
-            body.append(f"<h2>{html.escape(line[3:])}</h2>")
+            body.append(f"<h2>{_inline(line[3:])}</h2>")
         elif line.startswith("!["):
             body.append('<img src="pareto.png" alt="Pareto front">')
         elif line.startswith("|---"):
             continue
         elif line.startswith("|"):
-            cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
+            cells = [_inline(c.strip()) for c in line.strip("|").split("|")]
             body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
         elif line.startswith("- "):
-            body.append(f"<li>{html.escape(line[2:])}</li>")
+            body.append(f"<li>{_inline(line[2:])}</li>")
         elif line:
-            body.append(f"<p>{html.escape(line)}</p>")
+            body.append(f"<p>{_inline(line)}</p>")
     text, out, in_table = "\n".join(body), [], False
     for line in text.splitlines():        # consecutive rows make one table
         row = line.startswith("<tr>")
