@@ -32,6 +32,13 @@ def _startup_failed(exc) -> int:
     return EXIT_FAIL
 
 
+def add_plots_option(p: argparse.ArgumentParser) -> None:
+    """--plots png|none: the report's PNGs, or none (report.json, recording.npz and index.html only)."""
+    p.add_argument("--plots", default="png", choices=("png", "none"),
+                   help="png: the report's plots (default); none: report.json, recording.npz and index.html "
+                   "with its 3-D view only, for runs whose plots nobody reads (about half the report's time)")
+
+
 def add_fault_options(p: argparse.ArgumentParser, wire: bool = True, sender: bool = True) -> None:
     """Fault-injection options shared by `hil lap` and `hil rig` (a stall needs a sender: lap only)."""
     g = p.add_argument_group("fault injection (times in s from the first lap frame; for hil rig from start)")
@@ -194,7 +201,7 @@ def check_report_dir(path) -> None:
     check_writable(path, "--report", " a report")
 
 
-def _acceptance(run_fn, kind: str, report_dir) -> int:
+def _acceptance(run_fn, kind: str, report_dir, plots: str = "png") -> int:
     """Run one acceptance (``run_fn() -> (BenchRun, TestResult)``), write its report, print the verdict.
 
     Bad input exits 2 with one line; a rig that never starts up is a FAIL (1) without a report.
@@ -209,7 +216,8 @@ def _acceptance(run_fn, kind: str, report_dir) -> int:
         return _startup_failed(exc)
     except input_errors() as exc:
         return _fail(str(exc))
-    files = write_report(result, run.recording, Path(report_dir), kind=kind, save_recording=True)
+    files = write_report(result, run.recording, Path(report_dir), kind=kind, save_recording=True,
+                         plots=plots != "none")
     return _print_result(result, files)
 
 
@@ -265,7 +273,7 @@ def cmd_step_test(args) -> int:
         codes[k] = _acceptance(lambda k=k: run_step(k, args.from_mm, args.to_mm, args.rig, load=args.load,
                                                     control=args.control, roll_limit_deg=args.roll_limit_deg,
                                                     axis_overrides=cmax_entries_of(args)),
-                               "step", report)
+                               "step", report, args.plots)
         if codes[k] == EXIT_BAD_INPUT:
             return EXIT_BAD_INPUT
     if len(axes) > 1:
@@ -311,7 +319,7 @@ def cmd_lap(args) -> int:
     return _acceptance(lambda: run_lap(args.lap, args.cueing, args.platform, args.rig, args.program,
                                        faults_from(args), args.load, args.duration, control=args.control,
                                        axis_overrides=cmax_entries_of(args), limits=limits),
-                       "lap", args.report)
+                       "lap", args.report, args.plots)
 
 
 # --- hil compare -----------------------------------------------------------------------------
@@ -348,6 +356,7 @@ def register(sub) -> None:
     p.add_argument("--loop", default=None, choices=("compiled", "interpreted"), help="scan loop: compiled (default) "
                    "or the interpreted reference; what the compiled loop cannot run falls back, as report.json says")
     p.add_argument("--report", default="build/hil/step", help="report directory (default build/hil/step)")
+    add_plots_option(p)
     p.set_defaults(func=cmd_step_test)
 
     p = sub.add_parser("compare", help="the measurements of several runs side by side",
@@ -385,6 +394,7 @@ def register(sub) -> None:
                    help="largest p95 of actual - frame's stroke after that lag, and of actual - the CMAX's own "
                    "nominal [mm] (default 2)")
     p.add_argument("--report", default="build/hil/lap", help="report directory (default build/hil/lap)")
+    add_plots_option(p)
     add_fault_options(p)
     p.set_defaults(func=cmd_lap)
 

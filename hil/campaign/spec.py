@@ -13,6 +13,7 @@ import itertools
 import json
 import math
 import re
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,8 +28,8 @@ COMMON_KEYS = ("name", "description", "kind", "key_measurements")
 #: the keys each kind uses, besides COMMON_KEYS
 KIND_KEYS = {
     "lap": ("laps", "duration", "platforms", "cueing", "loads", "controllers", "faults", "repeats", "seed", "rig",
-            "program", "cmax"),
-    "step": ("steps", "loads", "controllers", "repeats", "rig", "cmax"),
+            "program", "cmax", "plots"),
+    "step": ("steps", "loads", "controllers", "repeats", "rig", "cmax", "plots"),
     "fidelity": ("laps", "platforms", "repeats"),
 }
 ALL_KEYS = tuple(dict.fromkeys(COMMON_KEYS + tuple(k for keys in KIND_KEYS.values() for k in keys)))
@@ -203,9 +204,12 @@ def load_campaign(path: str | Path) -> Campaign:
     if n > MAX_CELLS:
         raise r.error(axes[0][0] if axes else "<file>", f"the matrix has {n} cells, more than the {MAX_CELLS} a "
                       "campaign may have")
+    # what each cell's report keeps (`--plots`): not a parameter, so not in the cell's id
+    plots = r.string("plots", doc.get("plots", "png"), ("png", "none")) if "plots" in KIND_KEYS[kind] else "png"
     cells = []
     for combo in itertools.product(*(values for _, values in axes)):
-        cells.append(rows(combo))
+        cell = rows(combo)
+        cells.append(cell if plots == "png" else dataclasses.replace(cell, argv=cell.argv + ("--plots", plots)))
     seen: dict[str, Cell] = {}
     for c in cells:
         if c.id in seen:     # only identical parameters collide; items() refuses those, so this is a bug

@@ -69,7 +69,7 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
                  stroke_ref_mm: float = STROKE_REF_MM, limits: Mapping[str, float] | None = None,
                  smooth_s: float | None = 0.02, max_points: int = 4000,
                  extra_plots: Sequence[tuple] = (),
-                 save_recording: bool = False, time_channel: str = "t_s") -> ReportFiles:
+                 save_recording: bool = False, time_channel: str = "t_s", plots: bool = True) -> ReportFiles:
     """Write report.json, per-actuator PNGs and index.html into ``out_dir``; return the paths.
 
     ``recording`` is a ``Recorder`` (or a mapping name -> array with ``time_channel`` in s) or
@@ -82,7 +82,8 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
     ``signals.derivatives(smooth_s)`` against Table 5-1 ``limits``), and for ``kind="step"``
     ``a{k}_step.png`` (seed Fig 3-9 style). ``extra_plots`` are (title, channel names[, file
     stem]) drawn vs time into ``<stem>.png`` (default ``extra_{i}``). ``save_recording`` also
-    writes ``recording.npz`` next to them.
+    writes ``recording.npz`` next to them. ``plots=False`` draws no PNG (``--plots none``: the
+    measurements, the recording and the page with its 3-D view, in a fraction of the time).
     """
     if kind not in KINDS:
         raise ValueError(f"report kind {kind!r}: expected one of {', '.join(KINDS)}")
@@ -98,7 +99,7 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
         if not isinstance(recording, Recorder):
             raise TypeError("save_recording needs a Recorder")
         files.recording = _guarded(files, "recording.npz", lambda: recording.save(out / "recording.npz"))
-    if recording is not None and len(_time(recording, time_channel)):
+    if plots and recording is not None and len(_time(recording, time_channel)):
         for name, draw in _plots(out, recording, result, kind, tolerance_mm, stroke_ref_mm,
                                  dict(limits or TABLE_5_1), smooth_s, max_points, extra_plots, time_channel,
                                  files.plotted_peaks):

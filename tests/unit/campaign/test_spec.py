@@ -120,6 +120,7 @@ def test_relative_files_are_relative_to_the_campaign_file(tmp_path):
     ("laps: [udp:20777]\n", "laps[0]", "live UDP"),
     ("laps: [synthetic]\ncueing: [nope]\n", "cueing[0]", "unknown mode 'nope'"),
     ("laps: [synthetic]\ncueing: [6dof]\n", "cueing[0]", "six legs"),
+    ("laps: [synthetic]\nplots: jpg\n", "plots", "must be one of png, none"),
     ("laps: [synthetic]\nplatforms: [2dof, 3dof]\ncueing: [appendix-d, 3dof]\n", "cueing[1]",
      "the mode cues the 3dof platform, not --platform 2dof"),
     ("laps: [synthetic]\nloads: [heavy]\n", "loads[0]", "no load case 'heavy'"),
@@ -184,3 +185,13 @@ def test_a_shipped_program_by_name_and_a_missing_one(tmp_path):
     f.write_text("laps: [synthetic]\nprogram: nosuch.awl\n")
     with pytest.raises(CampaignError, match="program.*no such file"):
         load_campaign(f)
+
+
+def test_plots_none_runs_each_cell_without_pngs_and_keeps_the_cell_ids(tmp_path):
+    """`plots: none` (issue 23 item 3): each cell's command gets --plots none; the ids do not change,
+    so a campaign resumes across it."""
+    a = load_campaign(_write(tmp_path, "laps: [synthetic]\nloads: [empty, driver]\n"))
+    b = load_campaign(_write(tmp_path, "laps: [synthetic]\nloads: [empty, driver]\nplots: none\n"))
+    assert [c.id for c in a.cells] == [c.id for c in b.cells]
+    assert all(c.argv[-2:] == ("--plots", "none") for c in b.cells)
+    assert all("--plots" not in c.argv for c in a.cells)
