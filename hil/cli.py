@@ -85,11 +85,17 @@ def _parse(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.
     import difflib
     args, extra = parser.parse_known_args(argv)
     if extra:
+        words = list(sys.argv[1:] if argv is None else argv)
+        at = words.index(args.command) if args.command in words else 0
+        if any(w in words[:at] for w in extra):         # before the command: the top level's
+            parser.error(f"unrecognized arguments: {' '.join(w for w in extra if w in words[:at])} "
+                         f"(options go after the command: hil {args.command} ...)")
         sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
         command = sub.choices[args.command]
         options = [o for a in command._actions for o in a.option_strings]
-        near = difflib.get_close_matches(extra[0].split("=", 1)[0], options, n=1, cutoff=0.75)
-        hint = f" (did you mean {near[0]}?)" if near and extra[0].startswith("-") else ""
+        flag = next((w for w in extra if w.startswith("-")), None)
+        near = difflib.get_close_matches(flag.split("=", 1)[0], options, n=1, cutoff=0.75) if flag else []
+        hint = f" (did you mean {near[0]}?)" if near else ""
         command.error(f"unrecognized arguments: {' '.join(extra)}{hint}")
     return args
 

@@ -73,11 +73,12 @@ class RealtimeLoop:
                 self.stats.missed_scans += k_now - k
                 k = k_now
             k += 1
-            if t >= next_report:
-                self._count_second(t)
+            if t >= next_report:     # once per second; after a stall, once for all the seconds it took
+                whole = math.floor(t)
+                self._count_seconds(t, int(whole - next_report) + 1)
                 if on_second:
                     on_second(t)
-                next_report += 1.0
+                next_report = whole + 1.0
 
     def serve(self, duration_s: float, on_second, sockets, datagrams) -> str:
         """Run (see :meth:`run`), close ``sockets`` however it ends, and return the summary line;
@@ -93,14 +94,16 @@ class RealtimeLoop:
         return (f"stopped after {st.scans} scans, {datagrams()} datagrams, {st.overruns} "
                 f"overruns, {st.missed_scans} missed scans (max late {st.max_late_s * 1e3:.2f} ms){behind}")
 
-    def _count_second(self, t_s: float) -> None:
+    def _count_seconds(self, t_s: float, n: int) -> None:
+        """``n`` whole seconds have passed since the last count (more than one after a stall): all of
+        them behind when the scans over that stretch fell short."""
         scans, t0 = getattr(self, "_second_mark", (0, 0.0))
         self._second_mark = (self.stats.scans, t_s)
         st = self.stats
-        st.seconds += 1
+        st.seconds += n
         st.last_rate = (st.scans - scans) / max(t_s - t0, 1e-9)
         if st.last_rate < BEHIND_FRACTION / self.period_s:
-            st.behind_s += 1
+            st.behind_s += n
 
     def behind_note(self) -> str:
         """'' or a warning that the last whole second ran behind real time (for a status line)."""

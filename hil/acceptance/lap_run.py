@@ -47,6 +47,8 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
     """
     faults = faults or RunFaults()
     mode = cueing or DEFAULT_CUEING[platform]
+    cueing_obj = mode if isinstance(mode, CueingMode) else cueing_mode(str(mode))
+    check_rig_pairing(getattr(mode, "name", str(mode)), cueing_obj, platform)   # before a lap is loaded or cued
     if isinstance(lap, Stream):  # already loaded (the bench streams the very lap it proved)
         stream, lap = lap, lap.source or "stream"
     else:
@@ -54,8 +56,6 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
         stream = load_lap(lap)
     if duration_s is not None:
         stream = head(stream, duration_s)
-    cueing_obj = mode if isinstance(mode, CueingMode) else cueing_mode(str(mode))
-    check_rig_pairing(getattr(mode, "name", str(mode)), cueing_obj, platform)   # before the cueing runs
     source = FrameSource(stream, cueing_obj)
     rig = VirtualRig.from_files(program or PROGRAMS[platform], rig_yaml, platform=platform, load=load,
                                 axis_overrides=axis_overrides, control=control)

@@ -36,7 +36,8 @@ def add_plots_option(p: argparse.ArgumentParser) -> None:
     """--plots png|none: the report's PNGs, or none (report.json, recording.npz and index.html only)."""
     p.add_argument("--plots", default="png", choices=("png", "none"),
                    help="png: the report's plots (default); none: report.json, recording.npz and index.html "
-                   "with its 3-D view only, for runs whose plots nobody reads (about half the report's time)")
+                   "with its 3-D view only, for runs whose plots nobody reads (about half the report's time); "
+                   "with --ensemble it has no effect: no variant writes plots, the ensemble report its histograms")
 
 
 def add_fault_options(p: argparse.ArgumentParser, wire: bool = True, sender: bool = True) -> None:

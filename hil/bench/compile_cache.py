@@ -20,11 +20,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-from hil.numba_cache import machine_code_dir
+from hil.numba_cache import cache_dirs
 
 HIL = Path(__file__).resolve().parents[1]
-#: the package directories whose functions numba compiles with cache=True
-COMPILED_PACKAGES = (HIL / "plant", HIL / "control", HIL.parent / "plc_emulator")
+#: the package directories whose functions numba compiles with cache=True (hil/bench: the compiled
+#: loop's own time_grid and run_scans)
+COMPILED_PACKAGES = (HIL / "plant", HIL / "control", HIL / "bench", HIL.parent / "plc_emulator")
 #: numba's cache files: the index of a function's compiled versions and their machine code
 MACHINE_CODE = ("*.nbi", "*.nbc")
 GENERATED = "hil_compiled_loop_*.py"
@@ -58,10 +59,10 @@ def private(d: Path) -> bool:
 def locations() -> list[tuple[str, Path, tuple[str, ...]]]:
     """(what, directory, file patterns) of every cache this project's compiled code uses."""
     gen = generated_dir()
-    rows = [("generated lock-step modules", gen, (GENERATED,)),
-            ("their machine code", machine_code_dir(gen), MACHINE_CODE)]
-    rows += [(f"machine code of {p.relative_to(HIL.parent)}", machine_code_dir(p), MACHINE_CODE)
-             for p in COMPILED_PACKAGES]
+    rows = [("generated lock-step modules", gen, (GENERATED,))]
+    rows += [("their machine code", d, MACHINE_CODE) for d in cache_dirs(gen)]
+    rows += [(f"machine code of {p.parent.name}/{p.name}", d, MACHINE_CODE)
+             for p in COMPILED_PACKAGES for d in cache_dirs(p)]   # beside the sources and under NUMBA_CACHE_DIR
     return rows
 
 

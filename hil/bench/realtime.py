@@ -89,6 +89,7 @@ def cmd_bench(args) -> int:
     from hil.acceptance.plc_bench import bench_measurements
     from hil.bench.plc_stream import actual_strokes, stream_to_plc
     from hil.cueing.sender import TargetRefused, check_target, parse_target
+    from hil.cueing.shipped_modes import check_rig_pairing, cueing_mode
     from hil.cueing.source import FrameSource
     from hil.telemetry.laps import load_lap
     from hil.report.writer import write_report
@@ -99,10 +100,11 @@ def cmd_bench(args) -> int:
         addr = check_target(host, args.allow_motion)
         check_report_dir(out_dir)
         mode = args.cueing or DEFAULT_CUEING[args.platform]
-        plc_error = _probe_plc(addr, args.easyip_port)   # before the virtual lap, not after it
+        check_rig_pairing(mode, cueing_mode(mode), args.platform)    # bad input first,
+        lap = load_lap(args.lap)    # once: a live lap is captured once, proved, and that capture streamed
+        plc_error = _probe_plc(addr, args.easyip_port)   # then the PLC, before the virtual lap, not after it
         if plc_error:
             return _fail(plc_error)
-        lap = load_lap(args.lap)    # once: a live lap is captured once, proved, and that capture streamed
         run, virtual = run_lap(lap, mode, args.platform, args.rig, load=args.load, duration_s=args.duration)
     except TargetRefused as exc:
         return _fail(str(exc))

@@ -116,7 +116,7 @@ def register(sub) -> None:
                        description="Replay each trace's commanded strokes on the virtual rig and fit the chosen "
                        "parameters (their prior ranges from --params) so that the simulated actual strokes match the "
                        "recorded ones (scipy differential_evolution); write a rig.yaml with the identified values "
-                       "and their 95 %% intervals as sources, and report the fit and the validation on --validate "
+                       "and their 95 % intervals as sources, and report the fit and the validation on --validate "
                        "traces. A trace is a CSV with columns t_s, a1..a3.stroke_cmd_mm and a1..a3.actual_mm [s, mm], "
                        "or a recording.npz of hil bench / lap / step-test, from its first lap frame on.\n"
                        "Exit: 0 written, 2 bad input (a trace, the parameters, or a rig that does not start up).")

@@ -319,7 +319,8 @@ def _lap_platforms(r: _Reader, doc: dict) -> list:
 def _cueing(r: _Reader, doc: dict, platforms: list) -> list:
     """The cueing axis: each mode resolved as every command resolves it, and paired with every
     platform of the campaign (a mode that cues another platform is refused here, not in a cell)."""
-    from hil.cueing.shipped_modes import check_rig_pairing, cueing_mode
+    from hil.cueing.config import AppendixDConfig
+    from hil.cueing.shipped_modes import cueing_mode, mode_platform
     out = []
     for i, v in enumerate(r.items(doc, "cueing", [None])):
         key = f"cueing[{i}]"
@@ -334,11 +335,11 @@ def _cueing(r: _Reader, doc: dict, platforms: list) -> list:
             raise r.error(key, str(exc)) from None
         if not mode.sendable:
             raise r.error(key, f"{v!r} drives six legs: it is for `hil fidelity`, not a lap on the rig")
-        for _label, platform in platforms:
-            try:
-                check_rig_pairing(v, mode, platform)
-            except InputError as exc:
-                raise r.error(key, str(exc)) from None
+        own = mode_platform(mode)
+        other = [p for _label, p in platforms if p != own and not isinstance(mode.config, AppendixDConfig)]
+        if other:
+            raise r.error(key, f"{v!r} cues the {own} platform, not {other[0]} (one of the campaign's platforms; "
+                          "appendix-d, the as-built plugin, runs on either)")
         out.append((v, {"cueing": v, "run_as": run_as}))
     return out
 

@@ -29,6 +29,7 @@ import ast
 import json
 import os
 import random
+import shlex
 import shutil
 import subprocess
 import sys
@@ -66,7 +67,7 @@ def _env(target_dir: Path, tree: Path) -> dict:
 
 
 def _config(tree: Path, spec: dict) -> str:
-    tests = " ".join(spec["tests"] + [f"--deselect {d}" for d in spec.get("deselect", [])])
+    tests = " ".join(spec["tests"] + [f"--deselect {shlex.quote(d)}" for d in spec.get("deselect", [])])
     command = f"{sys.executable} -m pytest -x -q -p no:cacheprovider -p no:randomly {tests}"
     mods = ", ".join(json.dumps(m) for m in spec["modules"])
     return (f"[cosmic-ray]\nmodule-path = [{mods}]\ntimeout = {float(spec['timeout_s'])}\n"

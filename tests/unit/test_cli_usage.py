@@ -50,3 +50,16 @@ def test_every_commands_help_is_wrapped_says_its_exit_codes_and_explains_every_o
         elif action.dest != "help":
             shown = (action.metavar or action.dest).split(".")[0]        # CAMPAIGN.yaml: its suffix as typed
             assert shown.upper() == shown, (name, action.dest)
+
+
+def test_an_option_before_the_command_is_the_top_levels_error(capsys):
+    with pytest.raises(SystemExit):
+        main(["--platform=3dof", "lap", "synthetic"])
+    err = capsys.readouterr().err
+    assert "usage: hil [-h]" in err and "options go after the command: hil lap" in err
+
+
+def test_the_hint_is_for_the_first_misspelt_flag_wherever_it_is(capsys):
+    with pytest.raises(SystemExit):
+        main(["lap", "synthetic", "surplus", "--platfrom", "3dof"])
+    assert "(did you mean --platform?)" in capsys.readouterr().err

@@ -36,3 +36,10 @@ def test_the_emulator_and_hil_campaign_take_shipped_names(tmp_path, monkeypatch,
     assert args.campaign == hil_fixtures.path("campaigns", "example.yaml")
     args = build_parser().parse_args(["tune", "example", "--out", str(tmp_path / "out")])
     assert args.tune == hil_fixtures.path("tuning", "example.yaml")
+
+
+def test_a_directory_of_the_shipped_name_does_not_hide_the_file(tmp_path, monkeypatch):
+    """`hil tune example --out example` made ./example; the resume must still find the shipped file."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "example").mkdir()
+    assert hil_fixtures.tuning("example") == hil_fixtures.path("tuning", "example.yaml")

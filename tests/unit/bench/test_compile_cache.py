@@ -6,15 +6,19 @@ import sys
 
 import pytest
 
+from hil import numba_cache
 from hil.bench import compile_cache, compiled_loop
 from hil.cli import main
 
 
 @pytest.fixture
 def caches(tmp_path, monkeypatch):
-    """Both cache roots in tmp_path, each location holding a machine-code file and a bystander."""
+    """Both cache roots and stand-ins of the compiled packages in tmp_path (the real ones' caches are
+    left alone), each location holding a machine-code file and a bystander."""
     monkeypatch.setenv("HIL_COMPILED_CACHE", str(tmp_path / "gen"))
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    monkeypatch.setattr(compile_cache, "COMPILED_PACKAGES",
+                        tuple(tmp_path / "src" / p.parent.name / p.name for p in compile_cache.COMPILED_PACKAGES))
     for _what, d, patterns in compile_cache.locations():
         d.mkdir(parents=True, exist_ok=True)
         for pat in patterns:
@@ -27,19 +31,20 @@ def test_info_lists_every_location_under_the_configured_roots(caches, capsys):
     rows = compile_cache.info()
     dirs = [r["dir"] for r in rows]
     assert dirs[0] == str(caches / "gen" / "compiled_loop")
-    assert all(d.startswith((str(caches / "gen"), str(caches / "numba"))) for d in dirs)
-    # the generated modules, their machine code, and the three compiled packages' machine code
-    assert len(rows) == 5 and len(set(dirs)) == 5
-    assert [r["files"] for r in rows] == [1, 2, 2, 2, 2]       # the bystanders are not counted
-    assert sum(r["bytes"] for r in rows) == 9 * 10
+    assert all(d.startswith((str(caches / "gen"), str(caches / "numba"), str(caches / "src"))) for d in dirs)
+    # the generated modules; their machine code and the four compiled packages', each beside the
+    # sources (__pycache__) and under NUMBA_CACHE_DIR
+    assert len(rows) == 1 + 2 + 4 * 2 and len(set(dirs)) == len(rows)
+    assert [r["files"] for r in rows] == [1] + [2] * 10       # the bystanders are not counted
+    assert sum(r["bytes"] for r in rows) == 21 * 10
     assert main(["cache", "info"]) == 0
     out = capsys.readouterr().out
-    assert "total" in out and " 9 files" in out and str(caches / "numba") in out
+    assert "total" in out and " 21 files" in out and str(caches / "numba") in out
 
 
 def test_clear_removes_only_the_compiled_files(caches, capsys):
     assert main(["cache", "clear"]) == 0
-    assert "removed 9 files" in capsys.readouterr().out
+    assert "removed 21 files" in capsys.readouterr().out
     assert all(r["files"] == 0 for r in compile_cache.info())
     assert all((d / "README.txt").is_file() for _w, d, _p in compile_cache.locations())
     assert compile_cache.clear() == 0                         # nothing left to remove
@@ -76,7 +81,7 @@ def test_compile_pending_follows_numbas_own_index(tmp_path):
         assert mod.run_scans(1) == 2                           # compiles and writes the cache
         assert not compiled_loop.compile_pending(mod)
         index = {*tmp_path.rglob("tiny_loop.run_scans-*.nbi"),
-                 *compile_cache.machine_code_dir(tmp_path).glob("tiny_loop.run_scans-*.nbi")}
+                 *numba_cache.machine_code_dir(tmp_path).glob("tiny_loop.run_scans-*.nbi")}
         assert index
         for f in index:
             f.unlink()

@@ -122,7 +122,7 @@ def test_relative_files_are_relative_to_the_campaign_file(tmp_path):
     ("laps: [synthetic]\ncueing: [6dof]\n", "cueing[0]", "six legs"),
     ("laps: [synthetic]\nplots: jpg\n", "plots", "must be one of png, none"),
     ("laps: [synthetic]\nplatforms: [2dof, 3dof]\ncueing: [appendix-d, 3dof]\n", "cueing[1]",
-     "the mode cues the 3dof platform, not --platform 2dof"),
+     "'3dof' cues the 3dof platform, not 2dof (one of the campaign's platforms"),
     ("laps: [synthetic]\nloads: [heavy]\n", "loads[0]", "no load case 'heavy'"),
     ("laps: [synthetic]\ncontrollers: [pid]\n", "controllers[0]", "one of cmax, platform, rig"),
     ("laps: [synthetic]\nplatforms: [6dof]\n", "platforms[0]", "one of 2dof, 3dof"),

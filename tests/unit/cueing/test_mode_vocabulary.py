@@ -12,7 +12,9 @@ from hil.cueing.shipped_modes import shipped_modes
 
 def test_the_help_names_every_mode_the_resolver_takes():
     assert shipped_modes()                                         # the modes and each shipped file
-    assert [m for m in shipped_modes() if m not in MODE_HELP] == []
+    import re
+    words = set(re.split(r"[\s,()]+", MODE_HELP))                  # whole names, not substrings of others
+    assert [m for m in shipped_modes() if m not in words] == []
 
 
 @pytest.mark.parametrize("command", ["lap", "bench", "send", "cue", "fidelity"])

@@ -83,3 +83,21 @@ def test_a_second_at_full_rate_is_not_behind():
     loop.run(2.5)
     assert loop.stats.seconds == 2 and loop.stats.behind_s == 0 and loop.behind_note() == ""
     assert "BEHIND" not in loop.serve(0.0, None, (), lambda: 0)
+
+
+def test_a_stall_of_several_seconds_counts_every_second_it_took():
+    """A 5 s stall (the process stopped, the machine swapping): the seconds it took are behind, and
+    the status line comes once for them, not once per scan while the loop catches up."""
+    clock, lines = FakeClock(), []
+    stalled = []
+
+    def step(t: float) -> None:
+        if t >= 1.5 and not stalled:
+            stalled.append(t)
+            clock.now += 5.0
+
+    loop = RealtimeLoop(step, 0.002, [Server()], clock=clock, wait=clock.wait)
+    loop.run(8.5, on_second=lambda t: lines.append(round(t, 6)))
+    st = loop.stats
+    assert st.seconds == 8 and st.behind_s == 5, st               # seconds 2..6 went into the stall
+    assert lines == [1.0, 6.5, 7.0, 8.0]                          # one line for the stall, not one per scan
