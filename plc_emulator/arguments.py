@@ -29,3 +29,16 @@ def duration_arg(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} must be > 0 s (or inf)")
     return v
 
+
+
+def count_arg(what: str, lo: int, hi: int):
+    """argparse type: a whole number of ``what`` (workers, trials) within ``lo..hi``."""
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of {what}") from None
+        if not lo <= n <= hi:
+            raise argparse.ArgumentTypeError(f"{n} {what}: must be within {lo}..{hi}")
+        return n
+    return parse

@@ -7,19 +7,13 @@ import sys
 from pathlib import Path
 
 import hil_fixtures
+from plc_emulator.arguments import count_arg
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 MAX_WORKERS = 256
 
 
-def _workers_arg(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of workers") from None
-    if not 1 <= n <= MAX_WORKERS:
-        raise argparse.ArgumentTypeError(f"{n} must be within 1..{MAX_WORKERS}")
-    return n
+_workers_arg = count_arg("workers", 1, MAX_WORKERS)
 
 
 def _fail(msg: str) -> int:

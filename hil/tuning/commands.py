@@ -8,6 +8,7 @@ from pathlib import Path
 
 import hil_fixtures
 
+from plc_emulator.arguments import count_arg
 from hil.campaign.commands import _workers_arg
 from hil.tuning.budget import MAX_TRIALS
 
@@ -69,18 +70,8 @@ def register(sub) -> None:
                    "laps and cueing files at the same paths); default: an embedded local cluster")
     p.add_argument("--workers", type=_workers_arg, default=None, metavar="N",
                    help="worker processes of the embedded cluster (default: one per core)")
-    p.add_argument("--trials", type=_trials_arg, default=None, metavar="N",
+    p.add_argument("--trials", type=count_arg("trials", 1, MAX_TRIALS), default=None, metavar="N",
                    help=f"the budget instead of the file's `trials` (1..{MAX_TRIALS}; a study in DIR continues "
                    "up to it, as with an edited file)")
     p.set_defaults(func=cmd_tune)
 
-
-def _trials_arg(text: str) -> int:
-    """argparse type: a trial budget 1..MAX_TRIALS."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of trials") from None
-    if not 1 <= n <= MAX_TRIALS:
-        raise argparse.ArgumentTypeError(f"{n} trials: the budget is 1..{MAX_TRIALS}")
-    return n

@@ -8,8 +8,8 @@ import pytest
 from hil.cli import main
 
 
-@pytest.mark.parametrize("value, words", [("0", "0 trials: the budget is 1..10000"),
-                                          ("10001", "the budget is 1..10000"),
+@pytest.mark.parametrize("value, words", [("0", "0 trials: must be within 1..10000"),
+                                          ("10001", "10001 trials: must be within 1..10000"),
                                           ("two", "'two' is not a whole number of trials")])
 def test_a_bad_budget_is_one_line(value, words, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
