@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     def status(t: float) -> None:
         if args.quiet:
             return
-        rate = loop.scan_rate(t)
+        rate = loop.stats.last_rate    # counted by the loop just before it calls this
         rs, us = receiver.stats, station.udp.stats
         print(f"t={t:7.1f}s scans/s={rate:7.0f} rx={rs.received} used={rs.delivered} superseded={rs.superseded} "
               f"rejected(truncated={us.truncated} empty={us.empty}) OW130={station.memory.word('OW130')} "

@@ -19,7 +19,7 @@ class RealtimeStats:
     max_late_s: float = 0.0
     seconds: int = 0         # whole seconds run
     behind_s: int = 0        # of those, the seconds whose scan rate fell under BEHIND_FRACTION of the nominal
-    last_rate: float = math.nan   # scans per second over the last whole second
+    last_rate: float = math.nan   # scans per second since the previous status point (a status line reads it)
 
 
 #: a second with fewer scans than this share of 1 / period is behind real time (overruns skip slots,
@@ -116,12 +116,6 @@ class RealtimeLoop:
         """Let SIGINT (Ctrl-C) and SIGTERM end the run cleanly after the current scan."""
         signal.signal(signal.SIGINT, lambda *_: self.stop())
         signal.signal(signal.SIGTERM, lambda *_: self.stop())
-
-    def scan_rate(self, t_s: float) -> float:
-        """Scans per second since the previous call (or the start), at run time ``t_s`` [s]."""
-        scans, t0 = getattr(self, "_rate_mark", (0, 0.0))
-        self._rate_mark = (self.stats.scans, t_s)
-        return (self.stats.scans - scans) / max(t_s - t0, 1e-9)
 
     def stop(self) -> None:
         """Ask the loop to end after the current scan (safe from a signal handler)."""

@@ -56,7 +56,7 @@ def cmd_rig(args) -> int:
     def status(t: float) -> None:
         if args.quiet:
             return
-        rate = loop.scan_rate(t)
+        rate = loop.stats.last_rate    # counted by the loop just before it calls this
         st = rig.state()
         pos = " ".join(f"{x * 1e3:6.2f}" for x in st.actual_m)
         print(f"t={t:7.1f}s scans/s={rate:5.0f} rx={udp.stats.received} OW130={rig.station.memory.word('OW130')} "
