@@ -12,7 +12,6 @@ from hil.bench.lockstep import RunFaults, run_lockstep
 from hil.perception.fidelity import CHANNELS
 from hil.cueing.realised_pose import simulator_motion
 from hil.perception.stimulus import vehicle_motion
-from hil.cueing.modes import CueingMode
 from hil.cueing.shipped_modes import check_rig_pairing, cueing_mode
 from hil.cueing.source import FrameSource
 from hil.telemetry.lap_names import resolve_lap
@@ -47,7 +46,7 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
     """
     faults = faults or RunFaults()
     mode = cueing or DEFAULT_CUEING[platform]
-    cueing_obj = mode if isinstance(mode, CueingMode) else cueing_mode(str(mode))
+    cueing_obj = cueing_mode(mode)
     check_rig_pairing(getattr(mode, "name", str(mode)), cueing_obj, platform)   # before a lap is loaded or cued
     if isinstance(lap, Stream):  # already loaded (the bench streams the very lap it proved)
         stream, lap = lap, lap.source or "stream"

@@ -19,9 +19,12 @@ def shipped_modes() -> tuple[str, ...]:
     return tuple(dict.fromkeys((*MODES, *MPC_DERIVED, *files)))
 
 
-def cueing_mode(spec: str) -> CueingMode:
+def cueing_mode(spec: str | CueingMode) -> CueingMode:
     """The mode named ``spec`` (a mode, ``mpc-2dof``, a shipped ``fixtures/cueing/<name>.yaml`` stem such as
-    ``3dof-tuned``) or read from the mode YAML at path ``spec``."""
+    ``3dof-tuned``) or read from the mode YAML at path ``spec``; a CueingMode is itself."""
+    if isinstance(spec, CueingMode):
+        return spec
+    spec = str(spec)
     if spec in MODES or spec in MPC_DERIVED:
         return CueingMode(spec)
     if spec in shipped_modes():

@@ -64,7 +64,7 @@ class FrameSource:
     def __init__(self, lap: str | Stream, mode: str | CueingMode = "appendix-d",
                  layout: FrameLayout | str = DEFAULT_LAYOUT, ramp: bool = True):
         self.stream = lap if isinstance(lap, Stream) else load_lap(lap)
-        self.mode = mode if isinstance(mode, CueingMode) else cueing_mode(str(mode))
+        self.mode = cueing_mode(mode)
         if not self.mode.sendable:
             raise CueingError(f"mode {self.mode.name!r} drives six legs: "
                              "it cannot be sent to the 3-actuator rig")
