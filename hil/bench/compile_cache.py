@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import os
 import stat
+import sys
 import tempfile
 from pathlib import Path
 
@@ -92,14 +93,14 @@ def clear() -> int:
 
 # --- `hil cache` ----------------------------------------------------------------------------
 def cmd_cache(args) -> int:
-    from hil.bench.commands import _fail
     try:
         if args.action == "clear":
             print(f"removed {clear()} files; the next run compiles the loop afresh (about half a minute)")
             return 0
         rows = info()
-    except OSError as exc:
-        return _fail(str(exc))
+    except OSError as exc:    # a command module below hil.bench.commands: its own one-line error
+        print(f"hil: error: {exc}", file=sys.stderr)
+        return 2
     width = max(len(r["what"]) for r in rows)
     for r in rows:
         print(f"{r['what']:<{width}}  {r['files']:4d} files  {r['bytes'] / 1e6:7.1f} MB  {r['dir']}")
