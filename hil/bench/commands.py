@@ -33,11 +33,12 @@ def _startup_failed(exc) -> int:
 
 
 def add_plots_option(p: argparse.ArgumentParser) -> None:
-    """--plots png|none: the report's PNGs, or none (report.json, recording.npz and index.html only)."""
-    p.add_argument("--plots", default="png", choices=("png", "none"),
-                   help="png: the report's plots (default); none: report.json, recording.npz and index.html "
-                   "with its 3-D view only, for runs whose plots nobody reads (about half the report's time); "
-                   "with --ensemble it has no effect: no variant writes plots, the ensemble report its histograms")
+    """--plots html|png|none: the page's interactive charts, those and PNGs, or neither."""
+    p.add_argument("--plots", default="html", choices=("html", "png", "none"),
+                   help="html: index.html's interactive charts (zoom, pan, a cursor shared with the 3-D view; the "
+                   "default); png: those and PNG files for papers (matplotlib, a few seconds more); none: "
+                   "report.json, recording.npz and index.html with its tables and 3-D view only; with --ensemble "
+                   "it has no effect: no variant writes plots, the ensemble report its histograms")
 
 
 def add_fault_options(p: argparse.ArgumentParser, wire: bool = True, sender: bool = True) -> None:
@@ -202,7 +203,7 @@ def check_report_dir(path) -> None:
     check_writable(path, "--report", " a report")
 
 
-def _acceptance(run_fn, kind: str, report_dir, plots: str = "png") -> int:
+def _acceptance(run_fn, kind: str, report_dir, plots: str = "html") -> int:
     """Run one acceptance (``run_fn() -> (BenchRun, TestResult)``), write its report, print the verdict.
 
     Bad input exits 2 with one line; a rig that never starts up is a FAIL (1) without a report.
@@ -217,8 +218,7 @@ def _acceptance(run_fn, kind: str, report_dir, plots: str = "png") -> int:
         return _startup_failed(exc)
     except input_errors() as exc:
         return _fail(str(exc))
-    files = write_report(result, run.recording, Path(report_dir), kind=kind, save_recording=True,
-                         plots=plots != "none")
+    files = write_report(result, run.recording, Path(report_dir), kind=kind, save_recording=True, plots=plots)
     return _print_result(result, files)
 
 

@@ -205,11 +205,12 @@ def load_campaign(path: str | Path) -> Campaign:
         raise r.error(axes[0][0] if axes else "<file>", f"the matrix has {n} cells, more than the {MAX_CELLS} a "
                       "campaign may have")
     # what each cell's report keeps (`--plots`): not a parameter, so not in the cell's id
-    plots = r.string("plots", doc.get("plots", "png"), ("png", "none")) if "plots" in KIND_KEYS[kind] else "png"
+    plots = r.string("plots", doc.get("plots", "html"), ("html", "png", "none")) if "plots" in KIND_KEYS[kind] \
+        else "html"
     cells = []
     for combo in itertools.product(*(values for _, values in axes)):
         cell = rows(combo)
-        cells.append(cell if plots == "png" else dataclasses.replace(cell, argv=cell.argv + ("--plots", plots)))
+        cells.append(cell if plots == "html" else dataclasses.replace(cell, argv=cell.argv + ("--plots", plots)))
     seen: dict[str, Cell] = {}
     for c in cells:
         if c.id in seen:     # only identical parameters collide; items() refuses those, so this is a bug

@@ -1,5 +1,5 @@
 """What a recording and its metadata say about each actuator: which ones there are, which were
-held, where they were frozen. Shared by the report's plots and its 3-D view."""
+held, where they were frozen, where a bit was set. Shared by the report's plots, charts and 3-D view."""
 from __future__ import annotations
 
 import re
@@ -50,4 +50,25 @@ def frozen_spans(metadata: Mapping, k: int) -> list[tuple[float, float]]:
         d = f if isinstance(f, Mapping) else vars(f)
         if int(d["axis"]) == k:
             out.append((float(d.get("t_start_s", d.get("t_start"))), float(d.get("t_end_s", d.get("t_end")))))
+    return out
+
+
+def mask_spans(t: np.ndarray, mask: np.ndarray, min_gap_s: float = 0.0) -> list[tuple[float, float]]:
+    """The (start, end) times [s] of the runs of True in ``mask``; a run ends at the next sample's time.
+
+    Runs less than ``min_gap_s`` [s] apart are merged (a flickering bit stays a few patches).
+    """
+    t = np.asarray(t, dtype=np.float64)
+    m = np.asarray(mask, dtype=bool)
+    if not m.any():
+        return []
+    d = np.diff(np.r_[0, m.astype(np.int8), 0])
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    out: list[tuple[float, float]] = []
+    for a, b in zip(starts, ends, strict=True):
+        t0, t1 = float(t[a]), float(t[min(b, t.size - 1)])
+        if out and t0 - out[-1][1] < min_gap_s:
+            out[-1] = (out[-1][0], t1)
+        else:
+            out.append((t0, t1))
     return out

@@ -1,7 +1,15 @@
-"""index.html of a run: verdict table, run metadata and the plots by relative path, readable offline."""
+"""index.html of a run, readable offline: the verdict and why, the charts beside the 3-D view, the tables.
+
+The page opens on the verdict and the failed measurements, each linked to the chart that shows it
+(zoomed to where it happens; hil.report.charts), then the interactive charts (hil.report.chart_page)
+with the 3-D view (hil.report.view3d) beside them, the measurement and run tables, and static PNGs
+by relative path where they were drawn (``--plots png``). The charts and the view share one time
+through ``window.hilTime`` (``TIME_BUS_JS``): each publishes the time it shows and follows the other's.
+"""
 from __future__ import annotations
 
 import html
+import json
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -14,7 +22,23 @@ display:inline-block}.PASS{background:#d7f5dd;color:#0b6623}.FAIL{background:#fb
 th,td{border:1px solid #ccc;padding:.25em .6em;text-align:left}td.num{text-align:right;
 font-family:ui-monospace,Menlo,Consolas,monospace}th{background:#f3f3f3}
 figure{margin:1.5em 0}figcaption{font-size:.9em;color:#555}img{max-width:100%;border:1px solid #ddd}
+.why{border-left:4px solid #9b1111;background:#fdf3f3;padding:.4em 1em;margin:1em 0}.why h2{margin:.2em 0 .4em}
+.why ul{margin:.2em 0;padding-left:1.2em}.why li{margin:.15em 0}.why .src{color:#666;font-size:.85em}
+.findings{background:#f7f7f7;padding:.4em 1em;margin:1em 0}
+.hil-timeline{display:grid;grid-template-columns:minmax(0,1fr) minmax(360px,36%);gap:1.5em;align-items:start}
+.hil-timeline .hil-plots{grid-column:1;grid-row:1;min-width:0}
+@media (max-width:1100px){.hil-timeline{grid-template-columns:minmax(0,1fr)}.hil-timeline .hil-plots{grid-row:2}}
 """
+
+#: the time the charts and the 3-D view share: each publishes what it shows, the others follow
+TIME_BUS_JS = ("window.hilTime={subs:[],subscribe:function(from,fn){this.subs.push([from,fn]);},"
+               "publish:function(t,from){this.subs.forEach(function(s){if(s[0]!==from)s[1](t);});}};")
+
+
+def script_json(data: Mapping) -> str:
+    """JSON safe inside a <script> element (strict: no NaN; no '</' or '<!--' can end it)."""
+    text = json.dumps(data, separators=(",", ":"), allow_nan=False)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
 def _num(v: Any) -> str:
@@ -35,21 +59,67 @@ def _meta_value(v: Any) -> str:
     return _num(v)
 
 
-def render_html(doc: Mapping[str, Any], plots: Sequence[tuple[str, str]], view: str = "") -> str:
-    """The page for a report.json document ``doc`` and ``plots`` as (caption, relative PNG path).
+def _why(doc: Mapping[str, Any], links: Mapping[str, Mapping]) -> list[str]:
+    """The failed measurements, each with its limit and a link to the chart that shows it, and the findings."""
+    e = html.escape
+    out = []
+    failed = [m for m in doc.get("measurements", []) if m.get("outcome") == "FAIL"]
+    if failed:
+        out.append(f'<section class="why" id="why"><h2>Why: {len(failed)} failed</h2><ul>')
+        for m in failed:
+            value = m.get("value") if m.get("value") is not None else m.get("value_repr", "nan")
+            lo, hi = m.get("low"), m.get("high")
+            units = "" if m.get("units") in (None, "", "1") else " " + e(str(m["units"]))
+            if lo is not None and lo == hi:
+                lim = f"{_num(lo)}{units}"
+            else:
+                lim = " and ".join(x for x in (f"at least {_num(lo)}{units}" if lo is not None else "",
+                                               f"at most {_num(hi)}{units}" if hi is not None else "") if x)
+            name = e(str(m.get("name", "")))
+            link = links.get(str(m.get("name", "")))
+            if link:
+                name = (f'<a class="hil-fail-link" href="#chart-{e(link["chart"])}" data-chart="{e(link["chart"])}" '
+                        f'data-t0="{link["t0"]:g}" data-t1="{link["t1"]:g}" '
+                        f'title="the chart, zoomed to {link["t0"]:g} - {link["t1"]:g} s">{name}</a>')
+            out.append(f"<li>{name} = {_num(value)}{units} (must be {lim or 'within its limits'})"
+                       f' <span class="src">{e(str(m.get("source", "")))}</span></li>')
+        out.append("</ul></section>")
+    findings = (doc.get("metadata") or {}).get("findings") or []
+    if findings:
+        out.append('<div class="findings"><b>Findings</b><ul>' + "".join(f"<li>{e(str(f))}</li>" for f in findings)
+                   + "</ul></div>")
+    return out
 
-    ``view`` is the 3-D view's fragment (hil.report.view3d, self-contained: inline CSS, JSON and
-    script, no network); with it the plots and the view share a section, the view beside the plots.
+
+def render_html(doc: Mapping[str, Any], plots: Sequence[tuple[str, str]], view: str = "", charts: str = "",
+                links: Mapping[str, Mapping] | None = None) -> str:
+    """The page for a report.json document ``doc``, with ``plots`` as (caption, relative PNG path).
+
+    ``charts`` is the time charts' fragment (hil.report.chart_page) and ``links`` the failed
+    measurements' chart links (name -> {chart, t0, t1}; hil.report.charts); ``view`` is the 3-D
+    view's fragment (hil.report.view3d). Fragments are self-contained (inline CSS, JSON and script,
+    no network); the charts and the view share a section, the view beside the charts.
     """
     e = html.escape
     outcome = str(doc.get("outcome", "FAIL"))
     title = f"{doc.get('name', 'run')} ({doc.get('kind', '')})"
     out = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">",
-           f"<title>{e(title)}: {e(outcome)}</title><style>{_CSS}</style></head><body>",
-           f"<h1>{e(title)}</h1>", f"<p><span class=\"verdict {e(outcome)}\">{e(outcome)}</span>"]
+           f"<title>{e(title)}: {e(outcome)}</title><style>{_CSS}</style>"]
+    if view or charts:
+        out.append(f"<script>{TIME_BUS_JS}</script>")
+    out += ["</head><body>", f"<h1>{e(title)}</h1>", f"<p><span class=\"verdict {e(outcome)}\">{e(outcome)}</span>"]
     c = doc.get("counts") or {}
-    out.append(f" &nbsp; {c.get('PASS', 0)} pass, {c.get('FAIL', 0)} fail, {c.get('INFO', 0)} info</p>")
-    out.append("<h2>Measurements</h2><table><thead><tr><th>outcome</th><th>measurement</th>"
+    out.append(f" &nbsp; {c.get('PASS', 0)} pass, {c.get('FAIL', 0)} fail, {c.get('INFO', 0)} info"
+               " &nbsp; <a href=\"#measurements\">all measurements</a></p>")
+    out += _why(doc, links or {})
+    if view or charts:
+        out.append("<h2>Charts and 3-D view</h2>" if charts else "<h2>3-D view</h2>")
+        out.append("<div class=\"hil-timeline\"><div class=\"hil-plots\">")
+        out.append(charts)
+        out.append("</div>")
+        out.append(view)
+        out.append("</div>")
+    out.append("<h2 id=\"measurements\">Measurements</h2><table><thead><tr><th>outcome</th><th>measurement</th>"
                "<th>value</th><th>units</th><th>low</th><th>high</th><th>limit source</th></tr>"
                "</thead><tbody>")
     # failures first, then the rest in their order
@@ -70,17 +140,10 @@ def render_html(doc: Mapping[str, Any], plots: Sequence[tuple[str, str]], view: 
     if doc.get("recording"):
         rec = e(str(doc["recording"]))
         out.append(f"<p>Recording: <a href=\"{rec}\">{rec}</a> (numpy .npz, one array per channel)</p>")
-    if view:
-        out.append("<h2>Plots and 3-D view</h2>" if plots else "<h2>3-D view</h2>")
-        out.append("<div class=\"hil-timeline\"><div class=\"hil-plots\">")
-    elif plots:
-        out.append("<h2>Plots</h2>")
+    if plots:
+        out.append("<h2>Plots (PNG)</h2>")
     for caption, rel in plots:
         out.append(f"<figure><a href=\"{e(rel)}\"><img src=\"{e(rel)}\" alt=\"{e(caption)}\"></a>"
                    f"<figcaption>{e(caption)}</figcaption></figure>")
-    if view:
-        out.append("</div>")
-        out.append(view)
-        out.append("</div>")
     out.append("</body></html>")
     return "\n".join(out) + "\n"

@@ -48,42 +48,7 @@ def decimate_minmax(t: np.ndarray, y: np.ndarray, max_points: int = 4000) -> tup
 def _save(fig: Figure, path: Path) -> Path:
     FigureCanvasAgg(fig)
     fig.savefig(path, dpi=DPI)
-    _remember_time_axes(path, fig)
     return path
-
-
-#: the time axes of the PNGs saved by this process (resolved path -> time_axes list), the most recent
-#: TIME_AXES_KEPT of them: the report's page puts its time cursor over each plot with them
-_TIME_AXES: dict[str, list[dict[str, float]]] = {}
-TIME_AXES_KEPT = 512
-
-
-def time_axes(fig: Figure) -> list[dict[str, float]]:
-    """Where each axes of a drawn (saved) ``fig`` is and which times it shows, for a cursor over the PNG.
-
-    Per axes: ``x0``, ``x1``, ``y0``, ``y1``, its box in figure fraction (origin bottom left; the PNG is
-    the whole figure, so these are fractions of the image) and ``t0``, ``t1``, its x limits (time, s).
-    """
-    out = []
-    for ax in fig.axes:
-        box = ax.get_position()
-        t0, t1 = ax.get_xlim()
-        out.append({"x0": float(box.x0), "x1": float(box.x1), "y0": float(box.y0), "y1": float(box.y1),
-                    "t0": float(t0), "t1": float(t1)})
-    return out
-
-
-def saved_time_axes(path: str | Path) -> list[dict[str, float]] | None:
-    """:func:`time_axes` of the PNG this process last saved at ``path``, or None if it saved none there."""
-    return _TIME_AXES.get(str(Path(path).resolve()))
-
-
-def _remember_time_axes(path: str | Path, fig: Figure) -> None:
-    key = str(Path(path).resolve())
-    _TIME_AXES.pop(key, None)
-    _TIME_AXES[key] = time_axes(fig)
-    while len(_TIME_AXES) > TIME_AXES_KEPT:
-        del _TIME_AXES[next(iter(_TIME_AXES))]
 
 
 def _line(ax, t, y, max_points, **kw) -> None:
@@ -96,27 +61,6 @@ def _line(ax, t, y, max_points, **kw) -> None:
 SPAN_STYLE = {"fault": ({"facecolor": "none", "edgecolor": "tab:red", "hatch": "///", "alpha": 0.6},
                         "axis FAULT (SCON bit 3)"),
               "frozen": ({"facecolor": "tab:gray", "alpha": 0.25}, "frozen: frames arrive, setpoint does not follow")}
-
-
-def mask_spans(t: np.ndarray, mask: np.ndarray, min_gap_s: float = 0.0) -> list[tuple[float, float]]:
-    """The (start, end) times [s] of the runs of True in ``mask``; a run ends at the next sample's time.
-
-    Runs less than ``min_gap_s`` [s] apart are merged (a flickering bit stays a few patches).
-    """
-    t = np.asarray(t, dtype=np.float64)
-    m = np.asarray(mask, dtype=bool)
-    if not m.any():
-        return []
-    d = np.diff(np.r_[0, m.astype(np.int8), 0])
-    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-    out: list[tuple[float, float]] = []
-    for a, b in zip(starts, ends, strict=True):
-        t0, t1 = float(t[a]), float(t[min(b, t.size - 1)])
-        if out and t0 - out[-1][1] < min_gap_s:
-            out[-1] = (out[-1][0], t1)
-        else:
-            out.append((t0, t1))
-    return out
 
 
 def _shade(axes, spans: dict[str, Sequence[tuple[float, float]]]) -> None:

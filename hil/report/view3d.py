@@ -1,11 +1,13 @@
 """The report's animated 3-D view of the platform: base, three legs and platform, driven by the recording.
 
-``view3d_fragment(recording, metadata, plot_paths)`` returns the HTML fragment that
-``render_html(doc, plots, view=...)`` puts beside the plots ('' when there is nothing to show): a
+``view3d_fragment(recording, metadata)`` returns the HTML fragment that
+``render_html(doc, plots, view=...)`` puts beside the charts ('' when there is nothing to show): a
 wireframe drawn on a Canvas 2-D context by a small hand-written perspective projection (no
 library, no network, works from file://), a time slider with play/pause and speed, a switch
-between the actual pose, the commanded pose and both, FAULT (red) and frozen (grey) intervals
-marked on the slider track, and a time cursor over each plot image whose x axis is time.
+between the actual pose, the commanded pose and both, an exaggeration of strokes and angles
+(x1, x5, x10 about the neutral pose, said on the canvas; the readout stays true), a camera that
+can follow the platform, and FAULT (red) and frozen (grey) intervals marked on the slider track.
+Its time is the charts' cursor both ways (``window.hilTime``, hil.report.html).
 ``view_data(...)`` builds the JSON embedded in the page (tested on its own).
 
 Geometry (seed 2.3.1; fixtures/rig.yaml ``platform``): base joints A_i on the floor (z = 0),
@@ -32,18 +34,16 @@ whole recording (as in the tracking plots), the frozen ones from ``metadata['fro
 from __future__ import annotations
 
 import html
-import json
 import math
-from collections.abc import Mapping, Sequence
-from pathlib import Path
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from hil.acceptance.signals import bit
 from hil.control.fhpp import S_FAULT
-from hil.report.channels import SPAN_RESOLUTION, channel, frozen_spans, is_held
-from hil.report.plots import mask_spans, saved_time_axes
+from hil.report.channels import SPAN_RESOLUTION, channel, frozen_spans, is_held, mask_spans
+from hil.report.html import script_json
 
 #: the most frames embedded in the page (the brief's ~2,000: about 150 kB of JSON)
 MAX_FRAMES = 2000
@@ -60,6 +60,8 @@ SEED_GEOMETRY = {
 }
 #: the legs of the platform (actuator numbers)
 LEGS = (1, 2, 3)
+#: the exaggerations offered for strokes and angles (about the neutral pose)
+EXAGGERATION = (1, 5, 10)
 
 
 def _rounded(a: np.ndarray, digits: int) -> list:
@@ -90,8 +92,7 @@ def pose_from_strokes(strokes_mm: np.ndarray, platform_joints_m, ref_mm: float =
     return np.linalg.solve(jac, dz.T).T
 
 
-def view_data(recording, metadata: Mapping | None = None, plot_paths: Sequence[str | Path] = (),
-              time_channel: str = "t_s", *, geometry: Mapping | None = None,
+def view_data(recording, metadata: Mapping | None = None, time_channel: str = "t_s", *, geometry: Mapping | None = None,
               max_frames: int = MAX_FRAMES, rate_hz: float = FRAME_RATE_HZ) -> dict[str, Any] | None:
     """The view's data (JSON-able; format ``hil-view3d/1``), or None if the recording has no
     ``a{k}.actual_mm`` of the three legs or no samples."""
@@ -183,21 +184,14 @@ def view_data(recording, metadata: Mapping | None = None, plot_paths: Sequence[s
         "fault": fault.tolist(),
         "fault_spans": fault_spans,
         "frozen_spans": frozen,
-        "plots": {Path(p).name: axes for p in plot_paths if (axes := saved_time_axes(p))},
+        "exaggeration": list(EXAGGERATION),
     }
 
 
-def view3d_fragment(recording, metadata: Mapping | None = None, plot_paths: Sequence[str | Path] = (),
-                    time_channel: str = "t_s", **kw) -> str:
+def view3d_fragment(recording, metadata: Mapping | None = None, time_channel: str = "t_s", **kw) -> str:
     """The page's 3-D view (HTML with inline CSS, JSON and JavaScript), or '' with nothing to show."""
-    data = view_data(recording, metadata, plot_paths, time_channel, **kw)
+    data = view_data(recording, metadata, time_channel, **kw)
     return render_view3d(data) if data is not None else ""
-
-
-def _script_json(data: Mapping) -> str:
-    """JSON safe inside a <script> element (strict: no NaN; no '</' or '<!--' can end it)."""
-    text = json.dumps(data, separators=(",", ":"), allow_nan=False)
-    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
 def render_view3d(data: Mapping) -> str:
@@ -223,6 +217,10 @@ def render_view3d(data: Mapping) -> str:
         '<label><input type="radio" name="v3d-mode" id="v3d-mode-actual" value="actual" checked> actual</label> '
         f'<label><input type="radio" name="v3d-mode" id="v3d-mode-commanded" value="commanded"{dis}> commanded</label> '
         f'<label><input type="radio" name="v3d-mode" id="v3d-mode-both" value="both"{dis}> both</label></span>',
+        '<label>exaggerate <select id="v3d-exag" aria-label="exaggeration of strokes and angles">' + "".join(
+            f'<option value="{g}">&times;{g}</option>' for g in data.get("exaggeration", EXAGGERATION))
+        + "</select></label>",
+        '<label><input type="checkbox" id="v3d-follow"> camera follows</label>',
         "</div>",
         '<div class="v3d-timeline"><div class="v3d-track" id="v3d-track"></div>'
         f'<input type="range" id="v3d-slider" min="0" max="{max(n - 1, 0)}" step="1" value="0" '
@@ -232,19 +230,16 @@ def render_view3d(data: Mapping) -> str:
         '<p class="v3d-legend"><span class="sw act"></span> actual <span class="sw cmd"></span> commanded '
         '<span class="sw fault"></span> FAULT (SCON bit 3) <span class="sw frozen"></span> frozen '
         '<span class="sw held"></span> held. Drag to turn, wheel to zoom, double-click to reset. '
-        f"{html.escape(note)} The slider moves the cursor over the time plots.</p>",
-        f'<script type="application/json" id="v3d-data">{_script_json(data)}</script>',
+        f"{html.escape(note)} The slider moves the charts' cursor; the charts' cursor moves the view.</p>",
+        f'<script type="application/json" id="v3d-data">{script_json(data)}</script>',
         f"<script>{_JS}</script>",
         "</aside>",
     ])
 
 
 _CSS = """
-.hil-timeline{display:grid;grid-template-columns:minmax(0,1fr) minmax(360px,36%);gap:1.5em;align-items:start}
-.hil-timeline .hil-plots{grid-column:1;grid-row:1;min-width:0}
 .v3d{grid-column:2;grid-row:1;position:sticky;top:0;background:#fff;padding:.4em 0;max-height:100vh;overflow:auto}
-@media (max-width:1100px){.hil-timeline{grid-template-columns:minmax(0,1fr)}
-.v3d{grid-column:1;grid-row:1;position:static;max-height:none}.hil-timeline .hil-plots{grid-row:2}}
+@media (max-width:1100px){.v3d{grid-column:1;grid-row:1;position:static;max-height:none}}
 .v3d h3{margin:.2em 0 .4em}
 #v3d-canvas{display:block;width:100%;aspect-ratio:16/11;border:1px solid #ddd;background:#fbfbfb;cursor:grab;
 touch-action:none}
@@ -270,9 +265,6 @@ background:rgba(20,20,20,.8)}
 .v3d-legend .sw{display:inline-block;width:1.4em;height:.7em;vertical-align:middle;margin-left:.4em}
 .sw.act{background:#1f77b4}.sw.cmd{border:2px dashed #2ca02c;height:.4em;width:1.1em}.sw.fault{background:#d62728}
 .sw.frozen{background:#8c8c8c}.sw.held{background:repeating-linear-gradient(90deg,#999 0 4px,transparent 4px 7px)}
-.v3d-plotwrap{display:block;position:relative;width:fit-content;max-width:100%}
-.v3d-plotwrap img{display:block;box-sizing:border-box}
-.v3d-cursor{position:absolute;width:0;border-left:2px solid rgba(0,0,0,.7);pointer-events:none}
 """
 
 # The page's script: no library, ES2017, strict mode; reads the JSON above, draws on the canvas.
@@ -288,7 +280,9 @@ const N = D.t.length, T0 = D.t[0], T1 = D.t[N - 1], G = D.geometry;
 const BG = "#fbfbfb", BARREL_M = 0.42;
 const HOME = {az: -0.95, el: 0.33, dist: 3.1};
 const cam = Object.assign({target: [0, 0, 0.42]}, HOME);
-let frame = 0, mode = "actual", playing = false, tPlay = T0, lastTs = null;
+let frame = 0, mode = "actual", playing = false, tPlay = T0, lastTs = null, EX = 1, follow = false;
+const bus = window.hilTime;
+const exagSel = document.getElementById("v3d-exag"), followBox = document.getElementById("v3d-follow");
 
 // --- vectors and the camera -----------------------------------------------------------------
 const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
@@ -317,13 +311,14 @@ function poseAt(which, i) {
   if (!P) return null;
   const h = P.heave_mm[i], r = P.roll_rad[i], p = P.pitch_rad[i];
   if (h === null || r === null || p === null) return null;
-  const cr = Math.cos(r), sr = Math.sin(r), cp = Math.cos(p), sp = Math.sin(p);
-  const z0 = G.neutral_height_m + h / 1000;
+  const hx = EX * h, rx = EX * r, px = EX * p;         // drawn exaggerated about the neutral pose
+  const cr = Math.cos(rx), sr = Math.sin(rx), cp = Math.cos(px), sp = Math.sin(px);
+  const z0 = G.neutral_height_m + hx / 1000;
   const place = (b) => {            // R_y(pitch) R_x(roll) b + (0, 0, z0)
     const y1 = b[1] * cr - b[2] * sr, z1 = b[1] * sr + b[2] * cr;
     return [b[0] * cp + z1 * sp, y1, -b[0] * sp + z1 * cp + z0];
   };
-  return {joints: G.platform_m.map(place), place: place, heave: h, roll: r, pitch: p,
+  return {joints: G.platform_m.map(place), place: place, heave: h, roll: r, pitch: p, z0: z0,
           strokes: P.strokes_mm.map((s) => s[i])};
 }
 
@@ -400,11 +395,12 @@ function drawPlatform(pose, fill, stroke, s, dash) {
 function draw() {
   ctx.setTransform(1, 0, 0, 1, 0, 0);
   ctx.fillStyle = BG; ctx.fillRect(0, 0, cv.width, cv.height);
+  const act = poseAt("actual", frame), cmd = poseAt("commanded", frame);
+  const main = mode === "commanded" ? cmd : act;
+  cam.target = [0, 0, follow && main ? main.z0 - 0.32 : 0.42];
   setCamera();
   const s = Math.max(cv.width / 700, 0.6), t = D.t[frame];
   drawGround(s);
-  const act = poseAt("actual", frame), cmd = poseAt("commanded", frame);
-  const main = mode === "commanded" ? cmd : act;
   if (main) {
     drawLegs(main, t, s, false);
     if (mode === "commanded") drawPlatform(main, "rgba(44,160,44,0.30)", "#2ca02c", s);
@@ -415,6 +411,10 @@ function draw() {
     drawPlatform(cmd, null, "#2ca02c", s, [6 * s, 4 * s]);
   }
   ctx.setLineDash([]);
+  if (EX !== 1) {
+    ctx.font = "bold " + Math.round(13 * s) + "px system-ui, sans-serif"; ctx.fillStyle = "#b35900";
+    ctx.fillText("strokes and angles ×" + EX + " (readout true)", 10 * s, 20 * s);
+  }
   showText(act, cmd, t);
 }
 
@@ -441,7 +441,6 @@ function showText(act, cmd, t) {
   lines.forEach((l) => { const d = document.createElement("div"); d.textContent = l; readout.appendChild(d); });
   const d = document.createElement("div"); d.innerHTML = st.length ? st.join(" · ") : "all legs live";
   readout.appendChild(d);
-  placeCursors(t);
 }
 
 const frac = (t) => (T1 > T0 ? Math.min(Math.max((t - T0) / (T1 - T0), 0), 1) : 0);
@@ -456,41 +455,19 @@ D.frozen_spans.forEach((s) => mark("frozen", s[1], s[2], "frozen axis " + s[0] +
 D.fault_spans.forEach((s) => mark("fault", s[1], s[2], "FAULT axis " + s[0] + ": " + s[1] + "–" + s[2] + " s"));
 if (D.lap_start_s !== null && D.lap_start_s > T0 && D.lap_start_s < T1) mark("lap", D.lap_start_s, null, "lap start");
 
-const cursors = [];
-document.querySelectorAll("img").forEach((img) => {
-  const axes = D.plots[img.getAttribute("src")];
-  if (!axes) return;
-  const wrap = document.createElement("span");
-  wrap.className = "v3d-plotwrap";
-  img.parentNode.insertBefore(wrap, img); wrap.appendChild(img);
-  axes.forEach((ax) => {
-    const c = document.createElement("span");
-    c.className = "v3d-cursor";
-    c.style.top = "calc(1px + (100% - 2px) * " + (1 - ax.y1) + ")";
-    c.style.height = "calc((100% - 2px) * " + (ax.y1 - ax.y0) + ")";
-    wrap.appendChild(c); cursors.push({el: c, ax: ax});
-  });
-});
-function placeCursors(t) {
-  cursors.forEach((c) => {
-    const ax = c.ax, f = (t - ax.t0) / (ax.t1 - ax.t0);
-    if (!(f >= 0 && f <= 1)) { c.el.style.display = "none"; return; }
-    c.el.style.display = "";
-    c.el.style.left = "calc(1px + (100% - 2px) * " + (ax.x0 + f * (ax.x1 - ax.x0)) + ")";
-  });
-}
-
 // --- time: slider, play/pause --------------------------------------------------------------
 function indexAt(t) {            // the last frame at or before t
   let lo = 0, hi = N - 1;
   while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (D.t[mid] <= t) lo = mid; else hi = mid - 1; }
   return lo;
 }
-function setFrame(i) {
+function setFrame(i, quiet) {        // quiet: the time came from the charts, do not send it back
   frame = Math.min(Math.max(i | 0, 0), N - 1);
   slider.value = String(frame);
   draw();
+  if (bus && !quiet) bus.publish(D.t[frame], "view");
 }
+if (bus) bus.subscribe("view", (t) => { if (!playing) { setFrame(indexAt(t), true); tPlay = D.t[frame]; } });
 function setPlaying(on) {
   playing = on;
   playBtn.innerHTML = on ? "&#10074;&#10074; pause" : "&#9654; play";
@@ -512,6 +489,8 @@ function tick(ts) {
 }
 slider.addEventListener("input", () => { setFrame(parseInt(slider.value, 10)); tPlay = D.t[frame]; });
 playBtn.addEventListener("click", () => setPlaying(!playing));
+exagSel.addEventListener("change", () => { EX = parseFloat(exagSel.value) || 1; draw(); });
+followBox.addEventListener("change", () => { follow = followBox.checked; draw(); });
 document.querySelectorAll('input[name="v3d-mode"]').forEach((r) => r.addEventListener("change", () => {
   if (r.checked) { mode = r.value; draw(); }
 }));
@@ -541,6 +520,7 @@ function resize() {
 }
 window.addEventListener("resize", resize);
 resize();
-window.hilView3d = {frames: N, frame: () => frame, mode: () => mode, setFrame: setFrame};
+window.hilView3d = {frames: N, frame: () => frame, mode: () => mode, setFrame: setFrame, time: () => D.t[frame],
+                    exaggeration: () => EX};
 })();
 """

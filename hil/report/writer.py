@@ -1,9 +1,10 @@
-"""The report of one acceptance run: report.json, PNG plots per actuator, and an offline index.html.
+"""The report of one acceptance run: report.json, an offline index.html with interactive charts, PNGs on request.
 
 ``write_report(result, recording, out_dir, kind)`` is the only entry point the commands need.
-The JSON is ``TestResult.to_dict()`` (schema ``hil-report/1``) plus ``kind``, ``plots`` and
-``recording``; plots are drawn from the recorder channels of the bench convention
-(``a{k}.nominal_mm``, ``a{k}.actual_mm``; see docs/report.md).
+The JSON is ``TestResult.to_dict()`` (schema ``hil-report/1``) plus ``kind``, ``plots`` (PNG
+files), ``charts`` (the page's chart ids) and ``recording``; charts and plots are drawn from the
+recorder channels of the bench convention (``a{k}.nominal_mm``, ``a{k}.actual_mm``; see
+docs/report.md).
 """
 from __future__ import annotations
 
@@ -14,25 +15,22 @@ from pathlib import Path
 import numpy as np
 
 from hil.acceptance.measurement import TestResult
-from hil.acceptance.signals import bit, motion_series
+from hil.acceptance.signals import bit
 from hil.control.fhpp import S_FAULT
 from hil.bench.recorder import Recorder
+from hil.report.chart_page import render_charts
+from hil.report.charts import chart_data, motion_for_plot
 from hil.report.html import render_html
-from hil.report.plots import (
-    TABLE_5_1,
-    mask_spans,
-    plot_channels,
-    plot_held,
-    plot_motion_limits,
-    plot_step,
-    plot_tracking,
-)
 from hil.report.view3d import view3d_fragment
-from hil.report.channels import SPAN_RESOLUTION, actuators_in, channel, frozen_spans, is_held
+from hil.report.channels import SPAN_RESOLUTION, actuators_in, channel, frozen_spans, is_held, mask_spans
+from hil.table_5_1 import BY_NAME as TABLE_5_1
 from plc_emulator.input_error import InputError
 
 #: report kinds; "step" adds the Fig 3-9 style step-response plot
 KINDS = ("lap", "step", "bench", "fidelity")
+#: what a report draws (``--plots``): html the page's interactive charts; png those and PNG files
+#: (for papers; matplotlib, about 3 s on a lap); none neither (the tables, the 3-D view, the record)
+PLOT_MODES = ("html", "png", "none")
 #: the CMAX position tolerance of seed Table 3-1 (mm)
 TOLERANCE_MM = 1.0
 #: stroke about which Table 5-1 position is measured: reference zero point 70 mm (seed 6.2, Fig 6-14)
@@ -48,7 +46,8 @@ class ReportFiles:
     plots: list[Path] = field(default_factory=list)
     recording: Path | None = None
     errors: list[str] = field(default_factory=list)    # writers that failed (also in report.json)
-    plotted_peaks: dict = field(default_factory=dict)   # per actuator, the Table 5-1 peaks the plots show
+    plotted_peaks: dict = field(default_factory=dict)   # per actuator, the Table 5-1 peaks the charts show
+    charts: list[str] = field(default_factory=list)     # the page's chart ids
 
 
 def check_writable(path, option: str, what: str = "") -> None:
@@ -69,8 +68,9 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
                  stroke_ref_mm: float = STROKE_REF_MM, limits: Mapping[str, float] | None = None,
                  smooth_s: float | None = 0.02, max_points: int = 4000,
                  extra_plots: Sequence[tuple] = (),
-                 save_recording: bool = False, time_channel: str = "t_s", plots: bool = True) -> ReportFiles:
-    """Write report.json, per-actuator PNGs and index.html into ``out_dir``; return the paths.
+                 save_recording: bool = False, time_channel: str = "t_s", plots: str = "html",
+                 platform_joints_m=None) -> ReportFiles:
+    """Write report.json and index.html (with its charts), PNGs on request, into ``out_dir``; return the paths.
 
     ``recording`` is a ``Recorder`` (or a mapping name -> array with ``time_channel`` in s) or
     None for a JSON + HTML report without plots. Per actuator k with ``a{k}.actual_mm``:
@@ -82,13 +82,21 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
     ``signals.derivatives(smooth_s)`` against Table 5-1 ``limits``), and for ``kind="step"``
     ``a{k}_step.png`` (seed Fig 3-9 style). ``extra_plots`` are (title, channel names[, file
     stem]) drawn vs time into ``<stem>.png`` (default ``extra_{i}``). ``save_recording`` also
-    writes ``recording.npz`` next to them. ``plots=False`` draws no PNG (``--plots none``: the
-    measurements, the recording and the page with its 3-D view, in a fraction of the time).
+    writes ``recording.npz`` next to them. ``plots`` (``PLOT_MODES``): "html" draws the page's
+    interactive charts only (hil.report.charts; the default), "png" the PNGs above too, "none"
+    neither (the measurements, the recording and the page with its 3-D view).
+    ``platform_joints_m`` is the platform's joints for the roll and pitch charts (default seed 2.3.1).
     """
     if kind not in KINDS:
         raise ValueError(f"report kind {kind!r}: expected one of {', '.join(KINDS)}")
+    if plots not in PLOT_MODES:
+        raise ValueError(f"plots {plots!r}: expected one of {', '.join(PLOT_MODES)}")
     if not isinstance(result, TestResult):
         raise TypeError(f"result must be a TestResult, got {type(result).__name__}")
+    for spec in extra_plots:      # a caller's mistake, said before anything is written
+        for n in spec[1]:
+            if recording is not None and n not in recording:
+                raise ValueError(f"extra plot {spec[0]!r}: unknown channel {n!r}")
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
     files = ReportFiles(out_dir=out, json=out / "report.json", html=out / "index.html")
@@ -99,25 +107,37 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
         if not isinstance(recording, Recorder):
             raise TypeError("save_recording needs a Recorder")
         files.recording = _guarded(files, "recording.npz", lambda: recording.save(out / "recording.npz"))
-    if plots and recording is not None and len(_time(recording, time_channel)):
+    has_samples = recording is not None and len(_time(recording, time_channel)) > 0
+    charts, links = "", {}
+    if plots != "none" and has_samples:
+        data = _guarded(files, "charts", lambda: chart_data(
+            recording, result, tolerance_mm=tolerance_mm, smooth_s=smooth_s, extra=extra_plots,
+            time_channel=time_channel, platform_joints_m=platform_joints_m))
+        if data is not None:
+            files.plotted_peaks.update(data["plotted_peaks"])
+            files.charts = [c["id"] for c in data["charts"]]
+            links = data["links"]
+            charts = _guarded(files, "charts", lambda: render_charts(data)) or ""
+    if plots == "png" and has_samples:
         for name, draw in _plots(out, recording, result, kind, tolerance_mm, stroke_ref_mm,
-                                 dict(limits or TABLE_5_1), smooth_s, max_points, extra_plots, time_channel,
-                                 files.plotted_peaks):
+                                 dict(limits or TABLE_5_1), smooth_s, max_points, extra_plots, time_channel):
             drawn = _guarded(files, name, draw)
             if drawn is not None:
                 captions.append((drawn[0], drawn[1].name))
                 files.plots.append(drawn[1])
-    view = _guarded(files, "3-D view", lambda: view3d_fragment(recording, result.metadata, files.plots, time_channel))
+    view = _guarded(files, "3-D view", lambda: view3d_fragment(recording, result.metadata, time_channel))
     doc = result.to_dict()
     doc["kind"] = kind
     doc["plots"] = [p.name for p in files.plots]
     doc["recording"] = files.recording.name if files.recording else None
-    extra = {"plotted_peaks": files.plotted_peaks} if files.plotted_peaks else {}
+    extra = {"charts": files.charts} if files.charts else {}
+    if files.plotted_peaks:
+        extra["plotted_peaks"] = files.plotted_peaks
     if files.errors:
         extra["writer_errors"] = files.errors
     result.to_json(files.json, kind=kind, plots=doc["plots"], recording=doc["recording"], **extra)
-    _guarded(files, "index.html", lambda: files.html.write_text(render_html(doc, captions, view or ""),
-                                                             encoding="utf-8"))
+    _guarded(files, "index.html", lambda: files.html.write_text(
+        render_html(doc, captions, view or "", charts, links), encoding="utf-8"))
     return files
 
 
@@ -131,8 +151,9 @@ def _guarded(files: ReportFiles, what: str, write):
 
 
 def _plots(out, recording, result, kind, tolerance_mm, stroke_ref_mm, lim, smooth_s, max_points, extra_plots,
-           time_channel, peaks):
+           time_channel):
     """(file name, draw) for every plot of the report; draw() writes the PNG, returns (caption, path)."""
+    from hil.report.plots import plot_channels, plot_motion_limits, plot_step   # matplotlib: only for PNGs
     t = _time(recording, time_channel)
     for k in actuators_in(recording):
         actual = channel(recording, f"a{k}.actual_mm")
@@ -149,9 +170,8 @@ def _plots(out, recording, result, kind, tolerance_mm, stroke_ref_mm, lim, smoot
         if np.count_nonzero(window) >= 3:
             def motion(k=k, actual=actual, window=window, spec=spec):
                 smooth = spec.get("smooth_s", smooth_s)
-                tw, pos_m, v, a = _motion_series(t[window], (actual[window] - stroke_ref_mm) / 1000.0, smooth,
-                                                 spec.get("resample_s"))
-                peaks[f"a{k}"] = {"position_m": _peak(pos_m), "velocity_m_s": _peak(v), "acceleration_m_s2": _peak(a)}
+                tw, pos_m, v, a = motion_for_plot(t[window], (actual[window] - stroke_ref_mm) / 1000.0, smooth,
+                                                  spec.get("resample_s"))
                 judged = f", from {tw[0]:.2f} s as measured" if "from_s" in spec else ""
                 return (f"Actuator {k}: actual stroke about {stroke_ref_mm:g} mm, velocity and acceleration against "
                         f"Table 5-1 (smoothing {smooth or 0:g} s{judged}; the peaks are the measured ones)",
@@ -174,6 +194,7 @@ def _plots(out, recording, result, kind, tolerance_mm, stroke_ref_mm, lim, smoot
 def _tracking_plot(out: Path, recording, t: np.ndarray, k: int, metadata: Mapping, tolerance_mm: float,
                    max_points: int) -> tuple[str, Path]:
     """Actuator k's tracking plot (or its 'held' plot) into ``out``; returns (caption, path)."""
+    from hil.report.plots import plot_held, plot_tracking
     path = out / f"a{k}_tracking.png"
     actual = channel(recording, f"a{k}.actual_mm")
     if is_held(recording, k, metadata):
@@ -199,21 +220,3 @@ def _time(recording: Recorder | Mapping[str, np.ndarray], time_channel: str) -> 
     if time_channel not in recording:
         raise ValueError(f"recording has no time channel {time_channel!r}")
     return np.asarray(recording[time_channel], dtype=np.float64)
-
-
-def _motion_series(t: np.ndarray, pos_m: np.ndarray, smooth_s: float | None, resample_s: float | None):
-    """signals.motion_series for plotting; NaN samples are bridged by linear interpolation first
-    (and are NaN again in the result when nothing was resampled)."""
-    ok = np.isfinite(pos_m)
-    if ok.sum() < 3:
-        nan = np.full_like(pos_m, np.nan)
-        return t, pos_m, nan, nan
-    filled = pos_m if ok.all() else np.interp(t, t[ok], pos_m[ok])
-    tt, x, v, a = motion_series(t, filled, smooth_s, resample_s)
-    if not ok.all() and not resample_s:
-        x, v, a = pos_m, np.where(ok, v, np.nan), np.where(ok, a, np.nan)
-    return tt, x, v, a
-
-
-def _peak(y: np.ndarray) -> float | None:
-    return float(np.nanmax(np.abs(y))) if np.isfinite(y).any() else None

@@ -46,7 +46,8 @@ def test_step_test_command(repo, tmp_path):
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     assert "VERDICT: PASS" in r.stdout
     rep = json.loads((tmp_path / "report.json").read_text())
-    assert rep["outcome"] == "PASS" and (tmp_path / "a1_step.png").exists() and (tmp_path / "index.html").exists()
+    assert rep["outcome"] == "PASS" and (tmp_path / "index.html").exists() and not rep["plots"]   # no PNG unless asked
+    assert {"a1-stroke", "a1-error", "a1-motion"} <= set(rep["charts"])
     roll = next(m for m in rep["measurements"] if m["name"] == "body.roll_error_max_deg")
     assert roll["high"] == 0.5 and "--roll-limit-deg 0.5" in roll["source"]      # the stated angle
     for opts in (["--from", "70", "--to", "70"], ["--roll-limit-deg", "0"], ["--roll-limit-deg", "nan"]):

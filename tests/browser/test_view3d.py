@@ -1,4 +1,4 @@
-"""The report page's 3-D view in a real headless browser: Debian's chromium driven by Playwright.
+"""The report page's 3-D view and time charts in a real headless browser: Debian's chromium driven by Playwright.
 
 A short synthetic lap (3-DOF, encoder fault on axis 3: FAULT and frozen intervals, commanded and
 actual poses apart) and a 2-DOF one (rear legs held) are written as reports, and index.html is
@@ -121,10 +121,15 @@ class Opened:
         self.page.locator("#v3d-slider").fill(str(i))
         assert self.page.evaluate("window.hilView3d.frame()") == i
 
-    def cursor_x(self) -> list[float | None]:
-        """Left edge (px) of each time cursor over the plots; None where hidden (time off that axis)."""
-        return self.page.evaluate("""Array.from(document.querySelectorAll('.v3d-cursor'))
-            .map((c) => c.style.display === 'none' ? null : c.getBoundingClientRect().left)""")
+    def chart_range(self) -> list[float]:
+        return self.page.evaluate("window.hilCharts.range()")
+
+    def chart_pixels(self, chart: str) -> np.ndarray:
+        """One chart's canvas as drawn (RGB)."""
+        from matplotlib.image import imread
+        url = self.page.evaluate(f"document.querySelector('#chart-{chart} canvas').toDataURL('image/png')")
+        img = imread(io.BytesIO(base64.b64decode(url.split(",", 1)[1])), format="png")
+        return np.round(img[..., :3] * 255).astype(int)
 
     def close(self):
         self.context.close()
@@ -145,26 +150,18 @@ def test_3dof_view_draws_follows_the_slider_and_switches_pose(browser, report_3d
         first = o.pixels()
         drawn = np.count_nonzero(np.abs(first - BG).max(axis=-1) > 24)
         assert drawn > 0.02 * first.shape[0] * first.shape[1], drawn
-        # FAULT and frozen intervals are marked on the slider track, and a cursor sits on every time plot
+        # FAULT and frozen intervals are marked on the slider track
         assert page.locator(".v3d-mark.fault").count() >= 1
         assert page.locator(".v3d-mark.frozen").count() >= 1
-        assert page.locator(".v3d-plotwrap").count() == len(json.loads(report_3dof.json.read_text())["plots"])
-        # one cursor per axes of each plot (tracking 2, motion 3 per actuator); at the first frame only
-        # the tracking plots' (the motion plots start with the lap)
-        x_start = o.cursor_x()
-        assert len(x_start) == 3 * (2 + 3) and sum(x is not None for x in x_start) == 3 * 2, x_start
-        # another time: another pose drawn, the plot cursors move right
+        # another time: another pose drawn
         lap = data["lap_start_s"]
         o.set_frame(next(i for i, t in enumerate(data["t"]) if t > lap + 0.2))
-        mid, x_mid = o.pixels(), o.cursor_x()
-        assert None not in x_mid, x_mid
+        mid = o.pixels()
         assert _changed(first, mid) > 300
         page.locator("#v3d-slider").focus()
         page.keyboard.press("End")
         assert page.evaluate("window.hilView3d.frame()") == n - 1
         assert _changed(mid, o.pixels()) > 300
-        x_end = o.cursor_x()
-        assert all(b > a + 20 for a, b in zip(x_mid, x_end)), (x_mid, x_end)
         # where commanded and actual differ most (the frozen platform), the switch changes the drawing
         act = np.array(data["poses"]["actual"]["strokes_mm"], dtype=float)
         cmd = np.array(data["poses"]["commanded"]["strokes_mm"], dtype=float)
@@ -219,6 +216,75 @@ def test_2dof_view_shows_the_rear_legs_held(browser, report_2dof):
         first = o.pixels()
         page.locator("#v3d-mode-commanded").check()
         assert np.count_nonzero(np.abs(o.pixels() - BG).max(axis=-1) > 24) > 0.02 * first.size / 3
+        o.check_clean()
+    finally:
+        o.close()
+
+
+def test_the_charts_zoom_pan_share_the_cursor_and_follow_a_failure_link(browser, report_3dof):
+    doc = json.loads(report_3dof.json.read_text())
+    charts = doc["charts"]
+    assert {"a1-stroke", "a3-error", "antiphase", "roll"} <= set(charts)
+    o = Opened(browser, report_3dof)
+    try:
+        page = o.page
+        assert page.evaluate("window.hilCharts.ids()") == charts
+        t0, t1 = page.evaluate("window.hilCharts.full()")
+        assert o.chart_range() == pytest.approx([t0, t1], abs=0.02)
+        # a drag across a chart zooms every chart to the dragged time range
+        over = page.locator("#chart-a1-stroke .u-over")
+        over.scroll_into_view_if_needed()
+        box = over.bounding_box()
+        y = box["y"] + box["height"] / 2
+        page.mouse.move(box["x"] + 0.25 * box["width"], y)
+        page.mouse.down()
+        page.mouse.move(box["x"] + 0.5 * box["width"], y, steps=6)
+        page.mouse.up()
+        lo, hi = o.chart_range()
+        span = t1 - t0
+        assert lo == pytest.approx(t0 + 0.25 * span, abs=0.05 * span) and hi == pytest.approx(t0 + 0.5 * span,
+                                                                                             abs=0.05 * span)
+        # the wheel zooms out about the pointer, shift + wheel pans, a double click shows the whole run
+        page.mouse.move(box["x"] + 0.5 * box["width"], y)
+        page.mouse.wheel(0, 300)
+        lo2, hi2 = o.chart_range()
+        assert hi2 - lo2 > 1.5 * (hi - lo)
+        page.keyboard.down("Shift")
+        page.mouse.wheel(0, -200)
+        page.keyboard.up("Shift")
+        lo3, hi3 = o.chart_range()
+        assert lo3 < lo2 and hi3 - lo3 == pytest.approx(hi2 - lo2, rel=1e-6)
+        over.dblclick()
+        assert o.chart_range() == pytest.approx([t0, t1], abs=0.02)
+        # the charts' cursor moves the 3-D view, and the view's slider moves the charts' cursor
+        page.mouse.move(box["x"] + 0.8 * box["width"], y)
+        t_view = page.evaluate("window.hilView3d.time()")
+        assert t_view == pytest.approx(t0 + 0.8 * (t1 - t0), abs=0.1 * (t1 - t0) / 10 + 0.06)
+        assert page.evaluate("window.hilCharts.cursorTime('a2-error')") == pytest.approx(t_view, abs=0.06)
+        frames = page.evaluate("window.hilView3d.frames")
+        page.locator("#v3d-slider").hover()          # the pointer off the charts, as a user's hand on the slider
+        page.locator("#v3d-slider").fill(str(frames // 4))
+        t_slider = page.evaluate("window.hilView3d.time()")
+        assert abs(t_slider - t_view) > 0.5
+        for chart in ("a1-stroke", "a2-error", "roll"):
+            assert page.evaluate(f"window.hilCharts.cursorTime('{chart}')") == pytest.approx(t_slider, abs=0.02)
+        # a failure link scrolls to its chart and zooms every chart to where it happens
+        link = page.locator("a.hil-fail-link").first
+        target, lt0, lt1 = (link.get_attribute(a) for a in ("data-chart", "data-t0", "data-t1"))
+        page.evaluate("window.scrollTo(0, 0)")
+        link.click()
+        assert o.chart_range() == pytest.approx([float(lt0), float(lt1)], abs=0.02)
+        fig = page.locator(f"#chart-{target}").bounding_box()
+        assert 0 <= fig["y"] and fig["y"] + 0.5 * fig["height"] <= 1000
+        assert "hil-target" in page.locator(f"#chart-{target}").get_attribute("class")
+        # the exaggeration changes the drawn pose (and says so), not the readout
+        o.set_frame(page.evaluate("window.hilView3d.frames") // 2)
+        readout = page.locator("#v3d-readout").inner_text()
+        plain = o.pixels()
+        page.locator("#v3d-exag").select_option("10")
+        assert page.evaluate("window.hilView3d.exaggeration()") == 10
+        assert _changed(plain, o.pixels()) > 300
+        assert page.locator("#v3d-readout").inner_text() == readout
         o.check_clean()
     finally:
         o.close()

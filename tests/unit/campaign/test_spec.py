@@ -120,7 +120,7 @@ def test_relative_files_are_relative_to_the_campaign_file(tmp_path):
     ("laps: [udp:20777]\n", "laps[0]", "live UDP"),
     ("laps: [synthetic]\ncueing: [nope]\n", "cueing[0]", "unknown mode 'nope'"),
     ("laps: [synthetic]\ncueing: [6dof]\n", "cueing[0]", "six legs"),
-    ("laps: [synthetic]\nplots: jpg\n", "plots", "must be one of png, none"),
+    ("laps: [synthetic]\nplots: jpg\n", "plots", "must be one of html, png, none"),
     ("laps: [synthetic]\nplatforms: [2dof, 3dof]\ncueing: [appendix-d, 3dof]\n", "cueing[1]",
      "'3dof' cues the 3dof platform, not 2dof (one of the campaign's platforms"),
     ("laps: [synthetic]\nloads: [heavy]\n", "loads[0]", "no load case 'heavy'"),

@@ -61,8 +61,10 @@ def test_fidelity_report(tmp_path):
     assert rep["metadata"]["lap"] == "synthetic"
     names = {m["name"] for m in rep["measurements"]}
     assert "3dof.fx.rmse" in names and "6dof.wz.corr" in names and "2dof.actuator1.max_velocity_mps" in names
-    for c in ("fx", "fy", "fz", "wx", "wy", "wz"):
-        assert (tmp_path / f"fidelity_{c}.png").stat().st_size > 1000
+    # one chart per sensed channel in the page (no PNG unless asked)
+    assert rep["charts"] == [f"fidelity_{c}" for c in ("fx", "fy", "fz", "wx", "wy", "wz")] and not rep["plots"]
+    page = (tmp_path / "index.html").read_text()
+    assert all(f'id="chart-fidelity_{c}"' in page for c in ("fx", "wz"))
 
 
 def test_send_streams_a_short_lap_over_loopback(tmp_path, capsys):

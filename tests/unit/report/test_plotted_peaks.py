@@ -1,4 +1,4 @@
-"""A motion plot shows the peaks the verdict judged: same signal, window and smoothing."""
+"""A motion chart (and PNG) shows the peaks the verdict judged: same signal, window and smoothing."""
 from __future__ import annotations
 
 import json
@@ -12,7 +12,7 @@ from hil.rig.virtual_rig import DEFAULT_RIG
 
 def test_the_lap_motion_plot_peaks_are_the_measured_peaks(tmp_path):
     run, result = run_lap("synthetic", None, "2dof", DEFAULT_RIG, duration_s=8.0, progress=False)
-    files = write_report(result, run.recording, tmp_path, kind="lap")
+    files = write_report(result, run.recording, tmp_path, kind="lap", plots="png")
     doc = json.loads(files.json.read_text())
     plotted = doc["plotted_peaks"]["a1"]
     for key in ("position_peak_m", "velocity_peak_m_s", "acceleration_peak_m_s2"):

@@ -11,6 +11,7 @@ from hil.acceptance import Measurement, TestResult
 from hil.bench.recorder import Recorder
 from hil.report.channels import actuators_in
 from hil.report.writer import write_report
+from hil.report.chart_page import vendored
 from hil.report.plots import decimate_minmax
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -51,7 +52,7 @@ def _result() -> TestResult:
 
 def test_step_report_files_schema_and_html(tmp_path):
     rec = _step_recording()
-    files = write_report(_result(), rec, tmp_path / "rep", kind="step",
+    files = write_report(_result(), rec, tmp_path / "rep", kind="step", plots="png",
                          extra_plots=[("pressures", ["a1.p1_bar", "a2.p1_bar"])], save_recording=True)
     doc = json.loads(files.json.read_text())
     assert doc["schema"] == "hil-report/1" and doc["kind"] == "step" and doc["outcome"] == "FAIL"
@@ -67,8 +68,10 @@ def test_step_report_files_schema_and_html(tmp_path):
     srcs = re.findall(r'<img src="([^"]+)"', page)
     assert set(srcs) == set(doc["plots"])
     assert all((files.out_dir / s).is_file() for s in srcs)
-    # offline: no address, no external script or style (the 3-D view's script is inline)
-    assert "http://" not in page and "https://" not in page and not re.search(r"<script[^>]*\bsrc=", page)
+    # offline: no address, no external script or style (the scripts are inline; the vendored uPlot names
+    # its home page and the SVG namespace in its text, which fetch nothing)
+    own = page.replace(vendored("uPlot.iife.min.js"), "").replace(vendored("uPlot.min.css"), "")
+    assert "http://" not in own and "https://" not in own and not re.search(r"<script[^>]*\bsrc=", page)
     assert not re.search(r"<link[^>]*stylesheet", page)
     assert "a1.vel_peak_m_s" in page and "seed Table 5-1" in page and ">FAIL<" in page
     assert page.index("a1.vel_peak_m_s") < page.index("a1.final_error_mm")      # the FAIL first
@@ -79,7 +82,7 @@ def test_step_report_files_schema_and_html(tmp_path):
 def test_lap_report_without_nominal_and_without_recording(tmp_path):
     rec = Recorder({"t_s": "s", "a1.actual_mm": "mm"})
     rec.extend(np.column_stack([np.arange(100) * 0.01, 70 + np.sin(np.arange(100) * 0.1)]))
-    files = write_report(_result(), rec, tmp_path / "lap", kind="lap")
+    files = write_report(_result(), rec, tmp_path / "lap", kind="lap", plots="png")
     assert json.loads(files.json.read_text())["plots"] == ["a1_motion.png"]
     bare = write_report(_result(), None, tmp_path / "bare", kind="lap")
     assert json.loads(bare.json.read_text())["plots"] == []
@@ -88,7 +91,7 @@ def test_lap_report_without_nominal_and_without_recording(tmp_path):
 
 def test_report_accepts_a_plain_mapping(tmp_path):
     rec = _step_recording(n_act=1, t_end=1.0)
-    files = write_report(_result(), rec.as_dict(), tmp_path / "m", kind="lap")
+    files = write_report(_result(), rec.as_dict(), tmp_path / "m", kind="lap", plots="png")
     assert sorted(p.name for p in files.plots) == ["a1_motion.png", "a1_tracking.png"]
     assert actuators_in(rec) == [1]
 
@@ -98,6 +101,8 @@ def test_bad_kind_and_unknown_extra_channel(tmp_path):
         write_report(_result(), None, tmp_path, kind="nope")
     with pytest.raises(ValueError, match="'a9.p1_bar'"):
         write_report(_result(), _step_recording(1, t_end=0.5), tmp_path, extra_plots=[("x", ["a9.p1_bar"])])
+    with pytest.raises(ValueError, match="plots 'jpg'"):
+        write_report(_result(), None, tmp_path, plots="jpg")
 
 
 def test_decimate_minmax_keeps_extremes_and_bounds_points():
@@ -115,7 +120,7 @@ def test_decimate_minmax_keeps_extremes_and_bounds_points():
 def test_a_plot_that_cannot_be_written_loses_neither_the_record_nor_the_other_plots(tmp_path):
     out = tmp_path / "rep"
     (out / "a2_motion.png").mkdir(parents=True)         # a directory where the PNG should go
-    files = write_report(_result(), _step_recording(), out, kind="step", save_recording=True)
+    files = write_report(_result(), _step_recording(), out, kind="step", save_recording=True, plots="png")
     doc = json.loads(files.json.read_text())
     assert doc["outcome"] == "FAIL" and len(doc["measurements"]) == 2
     assert len(files.errors) == 1 and files.errors[0].startswith("a2_motion.png: ")

@@ -9,7 +9,8 @@ from hil.acceptance import TestResult
 from hil.bench.recorder import Recorder
 from hil.report.channels import frozen_spans, is_held
 from hil.report.writer import write_report
-from hil.report.plots import mask_spans, tracking_figure
+from hil.report.channels import mask_spans
+from hil.report.plots import tracking_figure
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 FAULT = 1 << 3   # SCON bit 3 (FHPP)
@@ -66,7 +67,7 @@ def test_tracking_figure_shades_fault_and_frozen_spans_with_a_legend():
 def test_write_report_shades_from_the_recording_and_metadata_and_draws_held_axes(tmp_path):
     rec = _lap()
     frozen = [{"axis": 1, "t_start_s": 10.0, "t_end_s": float(rec.t[-1]), "lap_t_start_s": 6.0}]
-    files = write_report(_result(driven_axes=[1], frozen=frozen), rec, tmp_path / "rep", kind="lap")
+    files = write_report(_result(driven_axes=[1], frozen=frozen), rec, tmp_path / "rep", kind="lap", plots="png")
     doc = json.loads(files.json.read_text())
     assert {"a1_tracking.png", "a2_tracking.png", "a3_tracking.png"} <= set(doc["plots"])
     for name in ("a1_tracking.png", "a2_tracking.png"):

@@ -1,4 +1,4 @@
-"""The 3-D view's data: frames, poses, held legs, FAULT and frozen marks, plot time axes, the page fragment."""
+"""The 3-D view's data: frames, poses, held legs, FAULT and frozen marks, exaggerations, the page fragment."""
 from __future__ import annotations
 
 import json
@@ -11,7 +11,6 @@ from hil.acceptance import Measurement, TestResult
 from hil.bench.recorder import Recorder
 from hil.report.writer import write_report
 from hil.report.html import render_html
-from hil.report.plots import saved_time_axes
 from hil.report.view3d import (
     MAX_FRAMES,
     SEED_GEOMETRY,
@@ -150,13 +149,15 @@ def test_fragment_is_inline_and_cannot_be_closed_by_the_data():
     assert 'id="v3d-canvas"' in page and 'id="v3d-slider"' in page and f'max="{len(d["t"]) - 1}"' in page
 
 
-def test_render_html_puts_the_view_beside_the_plots():
+def test_render_html_puts_the_view_beside_the_charts_and_the_pngs_below():
     doc = {"name": "x", "kind": "lap", "outcome": "PASS", "measurements": []}
     plain = render_html(doc, [("cap", "a1_tracking.png")])
-    assert "<h2>Plots</h2>" in plain and "<script" not in plain and "hil-timeline" not in plain
-    page = render_html(doc, [("cap", "a1_tracking.png")], view="<aside id=\"v3d\">VIEW</aside>")
-    assert page.index('<img src="a1_tracking.png"') < page.index("VIEW") < page.index("</body>")
-    assert '<div class="hil-timeline">' in page
+    assert "<h2>Plots (PNG)</h2>" in plain and "<script" not in plain and '<div class="hil-timeline">' not in plain
+    page = render_html(doc, [("cap", "a1_tracking.png")], view="<aside id=\"v3d\">VIEW</aside>",
+                       charts="<section>CHARTS</section>")
+    assert page.index("CHARTS") < page.index("VIEW") < page.index("<h2 id=\"measurements\">") \
+        < page.index('<img src="a1_tracking.png"') < page.index("</body>")
+    assert '<div class="hil-timeline">' in page and "window.hilTime=" in page
 
 
 def _result() -> TestResult:
@@ -165,22 +166,16 @@ def _result() -> TestResult:
     return r
 
 
-def test_write_report_embeds_the_view_with_the_plots_time_axes(tmp_path):
+def test_write_report_embeds_the_view_beside_the_charts(tmp_path):
     files = write_report(_result(), _recording(), tmp_path / "rep", kind="lap")
-    assert not files.errors
+    assert not files.errors and not files.plots           # html: charts in the page, no PNG
     page = files.html.read_text()
     d = json.loads(re.search(r'id="v3d-data">(.*?)</script>', page, re.S).group(1))
-    assert set(d["plots"]) == {p.name for p in files.plots}
-    for p in files.plots:
-        axes = d["plots"][p.name]
-        assert axes == saved_time_axes(p)
-        for ax in axes:
-            assert 0 <= ax["x0"] < ax["x1"] <= 1 and 0 <= ax["y0"] < ax["y1"] <= 1 and ax["t0"] < ax["t1"]
-    # the tracking plot (2 axes, sharing time) covers the recording; the held legs' plots have 1
-    assert len(d["plots"]["a1_tracking.png"]) == 2 and len(d["plots"]["a2_tracking.png"]) == 1
-    ax = d["plots"]["a1_tracking.png"][0]
-    assert ax["t0"] <= 1.0 and ax["t1"] >= 3.99
-    # without a recording: no view, no script
+    assert d["exaggeration"] == [1, 5, 10] and 'id="v3d-exag"' in page and 'id="v3d-follow"' in page
+    charts = json.loads(re.search(r'id="hil-charts-data">(.*?)</script>', page, re.S).group(1))
+    assert [c["id"] for c in charts["charts"]] == json.loads(files.json.read_text())["charts"] == files.charts
+    assert page.index('id="hil-charts"') < page.index('id="v3d"')
+    # without a recording: no view, no charts, no script
     bare = write_report(_result(), None, tmp_path / "bare", kind="lap")
     assert "<script" not in bare.html.read_text()
 
@@ -193,5 +188,6 @@ def test_a_failing_view_does_not_lose_the_page(tmp_path, monkeypatch):
     monkeypatch.setattr(report, "view3d_fragment", boom)
     files = write_report(_result(), _recording(), tmp_path / "rep", kind="lap")
     assert files.errors == ["3-D view: RuntimeError: no view"]
-    assert files.html.exists() and "<script" not in files.html.read_text()
+    page = files.html.read_text()
+    assert 'id="v3d-data"' not in page and 'id="hil-charts-data"' in page   # the charts stay
     assert json.loads(files.json.read_text())["writer_errors"] == files.errors
