@@ -11,7 +11,9 @@ install: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	@# PYTHONWARNINGS: setuptools' build backend warns at length that an editable install of a mapped
+	@# package (fixtures/ -> hil_fixtures) uses a meta path finder; that is what the project wants
+	PYTHONWARNINGS=ignore $(PY) -m pip install --quiet -e '.[dev]'
 	touch $@
 
 # One live lap through the whole loop (sender, wire, PLC program, axes, platform) on the default

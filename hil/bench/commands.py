@@ -296,6 +296,11 @@ def cmd_lap(args) -> int:
         if v is not None:
             given[field_name] = v
     limits = TrackingLimits(**given)             # an option not given keeps the acceptance's own limit
+    if args.lap == "default":
+        from hil.telemetry.lap_names import resolve_lap, where_looked
+        if str(resolve_lap("default")) == "synthetic":     # say why a first run is not the recorded lap
+            print(f"hil: lap default: the recorded DR2 lap is not here ({where_looked()}): running the synthetic "
+                  "lap", file=sys.stderr)
     if args.ensemble:
         import functools
         from hil.acceptance.ensemble import lap_variant

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import zipfile
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,9 @@ import numpy as np
 
 #: key of the JSON metadata entry inside the saved .npz
 META_KEY = "__meta__"
+#: zlib level of recording.npz: 1 writes a 200 s lap's 15 MB in about 0.5 s, numpy's default (6) in
+#: about 0.9 s for 4 % less (measured on the DR2 3-DOF lap); the arrays are the same either way
+NPZ_COMPRESSLEVEL = 1
 #: format tag stored in the metadata, checked on load
 FORMAT = "hil-recording/1"
 #: the default time channel (simulated seconds)
@@ -266,7 +270,11 @@ class Recorder:
                 "time_channel": self.time_channel, "rows": self._n, "metadata": self.metadata}
         arrays = {n: self.column(n) for n in self._names}
         arrays[META_KEY] = np.array(json.dumps(meta, default=_json_default))
-        np.savez_compressed(path, **arrays)
+        # np.savez_compressed's layout (one NAME.npy per array in a deflated zip), at NPZ_COMPRESSLEVEL
+        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, compresslevel=NPZ_COMPRESSLEVEL) as z:
+            for name, a in arrays.items():
+                with z.open(name + ".npy", "w", force_zip64=True) as f:
+                    np.lib.format.write_array(f, np.asanyarray(a), allow_pickle=False)
         return path
 
     @classmethod

@@ -54,7 +54,7 @@ def acknowledge(client, wait_s: float) -> tuple[bool, str]:
 
 def cmd_safe_status(args) -> int:
     """Print the status word; with --ack, acknowledge and report the program's answer."""
-    from hil.cueing.sender import TargetRefused, check_target
+    from hil.cueing.sender import TargetRefused, check_target, parse_target
     from plc_emulator.input_error import InputError
     from plc_emulator.net.easyip_server import EasyIpClient
     import math
@@ -62,7 +62,7 @@ def cmd_safe_status(args) -> int:
         print("hil: --timeout and --wait take a finite number of seconds", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        addr = check_target(args.plc, args.allow_motion or not args.ack)
+        addr = check_target(parse_target(args.plc)[0], args.allow_motion or not args.ack)
     except (TargetRefused, InputError) as exc:
         print(f"hil: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -96,7 +96,9 @@ def register(sub) -> None:
                        "non-loopback PLC needs --allow-motion.\n"
                        "Exit: 0 read (and resumed with --ack), 1 refused or no EasyIP answer, 2 bad input.",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--plc", default="127.0.0.1", metavar="HOST", help="the PLC's address")
+    p.add_argument("--plc", default="127.0.0.1", metavar="HOST[:PORT]",
+                   help="the PLC, as in hil send and hil bench; PORT, its frame port, is accepted and not used: "
+                   "the status is read over EasyIP on --easyip-port")
     p.add_argument("--easyip-port", type=port_arg, default=995, help="the PLC's EasyIP port")
     p.add_argument("--ack", action="store_true", help="acknowledge the trip (FW201 := 1) and wait for the answer")
     p.add_argument("--wait", type=duration_arg, default=2.0, metavar="S", help="how long --ack waits for the answer")

@@ -23,7 +23,7 @@ def cmd_send(args) -> int:
     from hil.cueing.sender import TargetRefused, check_target, parse_target, send
     from hil.cueing.source import FrameSource
     try:
-        host, port = parse_target(args.to)
+        host, port = parse_target(args.plc)
         addr = check_target(host, args.allow_motion)
         source = FrameSource(args.lap, args.cueing)
     except TargetRefused as exc:
@@ -109,7 +109,9 @@ def register(subparsers) -> None:
                                   "the rig the same way. Non-loopback targets need --allow-motion.\n"
                                   "Exit: 0 sent, 1 interrupted, 2 bad input."))
     p.add_argument("lap", metavar="LAP", help=LAP_HELP)
-    p.add_argument("--to", required=True, metavar="HOST[:PORT]", help="PLC address (port default 1024)")
+    p.add_argument("--plc", "--to", dest="plc", required=True, metavar="HOST[:PORT]",
+                   help="the PLC's frame address (port default 1024), as in hil bench and hil safe-status; "
+                   "--to is the older spelling")
     p.add_argument("--cueing", default="appendix-d", metavar="MODE",
                    help=f"cueing mode (default appendix-d): {MODE_HELP}, e.g. the tuned.yaml of `hil tune`; "
                    "6dof drives six legs and cannot be sent")

@@ -9,6 +9,7 @@ docs/report.md).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -103,10 +104,13 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
     captions: list[tuple[str, str]] = []
     # the record first: a plot or page that cannot be drawn must not lose the measurements
     result.to_json(files.json, kind=kind, plots=[], recording=None)
+    saving = None
     if recording is not None and save_recording:
         if not isinstance(recording, Recorder):
             raise TypeError("save_recording needs a Recorder")
-        files.recording = _guarded(files, "recording.npz", lambda: recording.save(out / "recording.npz"))
+        # written beside the charts and the page (zlib lets go of the GIL): joined before report.json names it
+        saving = ThreadPoolExecutor(1, thread_name_prefix="recording.npz")
+        saved = saving.submit(_guarded, files, "recording.npz", lambda: recording.save(out / "recording.npz"))
     has_samples = recording is not None and len(_time(recording, time_channel)) > 0
     charts, links = "", {}
     if plots != "none" and has_samples:
@@ -126,6 +130,9 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
                 captions.append((drawn[0], drawn[1].name))
                 files.plots.append(drawn[1])
     view = _guarded(files, "3-D view", lambda: view3d_fragment(recording, result.metadata, time_channel))
+    if saving is not None:
+        files.recording = saved.result()
+        saving.shutdown()
     doc = result.to_dict()
     doc["kind"] = kind
     doc["plots"] = [p.name for p in files.plots]

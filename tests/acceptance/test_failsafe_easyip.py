@@ -65,6 +65,8 @@ def test_stall_is_reported_over_easyip_and_resumes_only_after_hil_safe_status_ac
     _until("start-up (every axis ACK)", lambda: flags()[2] >> ARMED_BIT & 1, 60.0)
     r = _safe_status(easyip)
     assert r.returncode == 0 and "normal operation" in r.stdout, r.stdout + r.stderr
+    r = _safe_status(easyip, "--plc", f"127.0.0.1:{udp}")             # the --plc that hil bench and hil send take
+    assert r.returncode == 0 and "normal operation" in r.stdout, r.stdout + r.stderr
     assert _safe_status(easyip, "--ack").returncode == 1             # nothing to acknowledge
 
     _send(udp, (20, 20, 20), 1.0)                                     # then the sender stalls

@@ -29,7 +29,7 @@ def _stop_mid_lap(repo, stop) -> tuple[subprocess.CompletedProcess, np.ndarray]:
     rx.bind(("127.0.0.1", 0))
     rx.settimeout(0.05)
     port = rx.getsockname()[1]
-    proc = subprocess.Popen([sys.executable, "-m", "hil.cli", "send", "synthetic", "--to", f"127.0.0.1:{port}",
+    proc = subprocess.Popen([sys.executable, "-m", "hil.cli", "send", "synthetic", "--plc", f"127.0.0.1:{port}",
                              "--cueing", "3dof"], cwd=repo, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     got, signalled = [], False

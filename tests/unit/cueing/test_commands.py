@@ -38,8 +38,9 @@ def test_bad_input_exit_2_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "bad.csv:1" in err[0] and "Traceback" not in err[0]
     assert main(["cue", "synthetic", "--cueing", "nosuch", "--out", str(tmp_path / "o.csv")]) == 2
-    assert main(["send", "synthetic", "--to", "192.0.2.7"]) == 2       # non-loopback refused
-    assert "allow-motion" in capsys.readouterr().err
+    for opt in ("--plc", "--to"):           # --to: the older spelling of the same option
+        assert main(["send", "synthetic", opt, "192.0.2.7"]) == 2       # non-loopback refused
+        assert "allow-motion" in capsys.readouterr().err
 
 
 def test_bad_config_names_file_and_key(tmp_path, capsys):
@@ -90,9 +91,9 @@ def test_hil_version_is_the_package_version(capsys):
 def test_send_takes_a_mode_yaml_and_refuses_what_cannot_be_sent(tmp_path, capsys):
     import hil_fixtures
     from hil.cueing.source import FrameSource
-    assert main(["send", "synthetic", "--to", "127.0.0.1:9", "--cueing", "6dof"]) == 2
+    assert main(["send", "synthetic", "--plc", "127.0.0.1:9", "--cueing", "6dof"]) == 2
     assert "cannot be sent" in capsys.readouterr().err
-    assert main(["send", "synthetic", "--to", "127.0.0.1:9", "--cueing", "nosuch"]) == 2
+    assert main(["send", "synthetic", "--plc", "127.0.0.1:9", "--cueing", "nosuch"]) == 2
     assert "--cueing: unknown mode 'nosuch'" in capsys.readouterr().err   # one resolver for every command
     # a YAML (as `hil tune` writes) is a mode hil send streams: the frames are that mode's
     lap = tmp_path / "short.csv"
@@ -110,7 +111,7 @@ def _send_and_receive(lap, cueing: str) -> list[bytes]:
         rx.bind(("127.0.0.1", 0))
         rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         rx.settimeout(0.5)
-        assert main(["send", str(lap), "--to", f"127.0.0.1:{rx.getsockname()[1]}", "--cueing", cueing]) == 0
+        assert main(["send", str(lap), "--plc", f"127.0.0.1:{rx.getsockname()[1]}", "--cueing", cueing]) == 0
         got = []
         while True:
             try:

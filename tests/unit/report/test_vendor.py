@@ -25,6 +25,7 @@ def test_the_vendored_files_match_the_hashes_in_their_readme():
 
 
 def test_the_wheel_carries_them():
-    data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]["hil.report"]
-    shipped = {p.name for pattern in data for p in (VENDOR.parent).glob(pattern)}
+    tool = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert "hil.report.vendor" in tool["packages"]
+    shipped = {p.name for pattern in tool["package-data"]["hil.report.vendor"] for p in VENDOR.glob(pattern)}
     assert {"uPlot.iife.min.js", "uPlot.min.css", "uPlot.LICENSE", "README.md"} <= shipped
