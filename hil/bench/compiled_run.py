@@ -4,7 +4,8 @@ Nothing the sender or the wire does depends on the rig: which frames are sent at
 what the wire delivers when (its faults come from its own seeded generator) and the counts of
 both follow from the schedule and the scan clock alone. So :func:`plan` runs the very methods of
 the interpreted loop (``_Lockstep.send_due``, the Wire, ``count_refusals``) once per scan that has
-something to do, and :func:`scan_compiled` hands the result to the compiled scans
+something to do (for a fault-free wire and a sender without a stall, all at once: each frame
+arrives in the scan it is sent in), and :func:`scan_compiled` hands the result to the compiled scans
 (hil.bench.compiled_loop) in chunks between progress reports. The interpreted loop in
 hil.bench.lockstep stays the reference; tests/unit/bench/test_compiled_loop.py compares the two.
 """
@@ -65,9 +66,29 @@ def plan(run, engine: CompiledRig, settle_s: float) -> Plan:
     """Send and deliver as the interpreted loop does, at each scan where either has work; the
     refusal counts (``_Lockstep.count_refusals``) are taken for all datagrams at once."""
     rt, send_k, n, end_t = _grid(engine, run, settle_s)
-    send_k = send_k.tolist()
     received0, refused0 = run.rig.station.receiver.stats.received, run.n_refused
     first = (*run.cmd, *run.pose, 0, run.lap_idx)
+    if not run.wire.faults.any and run.stall is None and not run.wire._heap:
+        datagrams, push_scan, snap_k, snap = _fault_free(run, send_k, n)
+    else:
+        datagrams, push_scan, snap_k, snap = _scan_by_scan(run, rt, send_k.tolist(), n)
+    vals = np.array([first] + snap, dtype=float).reshape(-1, 8)
+    flags = refusals(run.layout, run.field_names, datagrams)
+    run.refused += flags.sum(axis=0)
+    per = np.concatenate([[0], np.cumsum(flags.sum(axis=1))])   # refusals among the first j datagrams
+    run.n_refused = refused0 + int(per[-1])
+    idx = np.searchsorted(np.array(snap_k, dtype=np.int64), np.arange(n), side="right")   # 0: before any
+    pushed = vals[idx, 6].astype(np.int64)
+    sched = {name: vals[idx, j] for j, name in enumerate(SCHED_FIELDS[:6])}
+    sched["received"] = (received0 + pushed).astype(float)
+    sched["refused"] = (refused0 + per[pushed]).astype(float)
+    sched["lap_idx"] = vals[idx, 7]
+    return Plan(n, rt, datagrams, np.array(push_scan, dtype=np.int64), sched, end_t)
+
+
+def _scan_by_scan(run, rt: np.ndarray, send_k: list, n: int):
+    """The sender and the wire scan by scan, by the interpreted loop's own methods: (datagrams, the scan
+    each arrives at, the scans with work, the tape's sender fields and counts after each)."""
     heap = run.wire._heap   # the wire's queue: its head is the next arrival
     datagrams, push_scan, snap_k, snap = [], [], [], []
     n_frames = len(run.sched)
@@ -86,18 +107,36 @@ def plan(run, engine: CompiledRig, settle_s: float) -> Plan:
             push_scan.append(k)
         snap_k.append(k)
         snap.append((*run.cmd, *run.pose, len(datagrams), run.lap_idx))
-    vals = np.array([first] + snap, dtype=float).reshape(-1, 8)
-    flags = refusals(run.layout, run.field_names, datagrams)
-    run.refused += flags.sum(axis=0)
-    per = np.concatenate([[0], np.cumsum(flags.sum(axis=1))])   # refusals among the first j datagrams
-    run.n_refused = refused0 + int(per[-1])
-    idx = np.searchsorted(np.array(snap_k, dtype=np.int64), np.arange(n), side="right")   # 0: before any
-    pushed = vals[idx, 6].astype(np.int64)
-    sched = {name: vals[idx, j] for j, name in enumerate(SCHED_FIELDS[:6])}
-    sched["received"] = (received0 + pushed).astype(float)
-    sched["refused"] = (refused0 + per[pushed]).astype(float)
-    sched["lap_idx"] = vals[idx, 7]
-    return Plan(n, rt, datagrams, np.array(push_scan, dtype=np.int64), sched, end_t)
+    return datagrams, push_scan, snap_k, snap
+
+
+def _fault_free(run, send_k: np.ndarray, n: int):
+    """:func:`_scan_by_scan`'s result for a wire with no fault and a sender with no stall, at once: each
+    frame arrives in the scan it is sent in (delay 0), in order; the run and the wire are left as the
+    scan-by-scan methods leave them (tests/unit/bench/test_compiled_loop.py compares the loops)."""
+    j0 = run.k_frame
+    ks = np.asarray(send_k[j0:], dtype=np.int64)
+    frames = [f for (_, f), k in zip(run.sched[j0:], ks.tolist()) if k < n]   # as scan by scan: before n
+    ks = ks[ks < n]
+    m = len(frames)
+    if m == 0:
+        return [], [], [], []
+    datagrams = [bytes(f.frame_bytes) for f in frames]
+    is_lap = np.fromiter((f.phase == "lap" for f in frames), dtype=np.int64, count=m)
+    lap_idx = run.lap_idx + np.cumsum(is_lap)
+    cmd = np.array([f.strokes for f in frames], dtype=float).reshape(m, 3)
+    pose = np.array([(f.pose[1], f.pose[2], f.pose[0]) if len(f.pose) == 3 else (0.0, 0.0, 0.0) for f in frames],
+                    dtype=float).reshape(m, 3)
+    last = np.flatnonzero(np.r_[ks[1:] != ks[:-1], True])          # the last frame sent in each scan
+    snap = np.column_stack([cmd[last], pose[last], last + 1, lap_idx[last]])
+    run.k_frame += m
+    run.generated += m
+    run.lap_idx = int(lap_idx[-1])
+    run.cmd = frames[-1].strokes
+    fp = frames[-1].pose
+    run.pose = (fp[1], fp[2], fp[0]) if len(fp) == 3 else (0.0, 0.0, 0.0)
+    run.wire.pass_through(datagrams)
+    return datagrams, ks.tolist(), ks[last].tolist(), [tuple(r) for r in snap.tolist()]
 
 
 def refusals(layout, field_names, datagrams: list[bytes]) -> np.ndarray:

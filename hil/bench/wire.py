@@ -106,6 +106,23 @@ class Wire:
             self._newest_id = max(self._newest_id, frame_id)
         return out
 
+    def pass_through(self, datagrams: list[bytes]) -> None:
+        """Send and deliver ``datagrams`` at once, as ``send(t, d)`` then ``deliver(t)`` at the same t leave
+        the counts when no fault is switched on and nothing is in flight (each arrives when sent, in
+        order, latency 0); hil.bench.compiled_run's plan uses it for a fault-free wire."""
+        if self.faults.any or self._heap:
+            raise RuntimeError("pass_through is for a fault-free wire with nothing in flight")
+        m = len(datagrams)
+        first = self.stats.sent + 1
+        self.stats.sent += m
+        self._seq += m
+        self.stats.delivered += m
+        self.stats.delivered_unique += m
+        self.stats.latency_s.extend([0.0] * m)
+        self._seen.update(range(first, first + m))
+        if m:
+            self._newest_id = max(self._newest_id, first + m - 1)
+
     @property
     def in_flight(self) -> int:
         """Distinct datagrams sent but not yet delivered (nor lost)."""

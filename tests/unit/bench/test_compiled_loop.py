@@ -93,6 +93,19 @@ def test_3dof_three_axis_with_wire_faults_and_encoder_fault_is_bit_for_bit():
     assert 2.0 in set(np.unique(codes))   # encoder (FAULTS order: supply 1, encoder 2)
 
 
+@pytest.mark.parametrize("platform", ["2dof", "3dof"])
+def test_a_fault_free_wire_planned_at_once_is_bit_for_bit(platform, monkeypatch):
+    """The plan of a fault-free wire and a sender without a stall is taken at once
+    (compiled_run._fault_free), not scan by scan: the same run, counts and objects."""
+    import hil.bench.compiled_run as CR
+    taken = []
+    monkeypatch.setattr(CR, "_fault_free", lambda *a, _f=CR._fault_free: taken.append(1) or _f(*a))
+    a, b = _both(platform, RunFaults(supply_drop_at_s=6.0), 9.0)
+    assert taken, "the fault-free plan was not used"
+    _assert_same(a, b)
+    assert a[0].counts["frames_lost"] == 0 and a[0].counts["frames_received"] == a[0].counts["frames_sent"] > 800
+
+
 def test_failsafe_program_with_restore_and_acks_is_bit_for_bit(repo):
     program = repo / "fixtures/plc/three_axis_failsafe.awl"
     if not program.exists():
