@@ -76,7 +76,7 @@ const C = JSON.parse(document.getElementById("hil-charts-data").textContent);
 const bus = window.hilTime;
 const H = CHART_HEIGHT_PX;
 const SHADE = {fault: "rgba(214,39,40,0.20)", frozen: "rgba(127,127,127,0.25)", unexplained: "rgba(255,127,14,0.16)",
-               growth: "rgba(214,39,40,0.10)", unjudged: "rgba(0,0,0,0.05)"};
+               growth: "rgba(214,39,40,0.10)", unjudged: "rgba(0,0,0,0.05)", safe: "rgba(148,103,189,0.18)"};
 const plots = [];
 let T0 = Infinity, T1 = -Infinity, syncing = false, external = false;
 C.charts.forEach((c) => { if (c.t.length) { T0 = Math.min(T0, c.t[0]); T1 = Math.max(T1, c.t[c.t.length - 1]); } });

@@ -6,7 +6,7 @@ shows, a link to that chart zoomed to where it happens. Per chart: ``id``, ``tit
 ``y_label``, a shared time axis ``t`` [s, recording time] and ``series`` (label, colour, values,
 optional ``dash``, ``scale`` and ``unit`` for the legend), horizontal ``lines`` (y, label: the
 limits the verdict uses) and shaded ``spans`` ([t0, t1, kind, label]; kinds ``fault``, ``frozen``,
-``unexplained``, ``growth``, ``unjudged``).
+``safe`` (a fail-safe program's safe state and way back), ``unexplained``, ``growth``, ``unjudged``).
 
 Charts per actuator k with ``a{k}.actual_mm``:
 
@@ -156,7 +156,7 @@ class _Charts:
         cmd = channel(self.rec, f"{a}.stroke_cmd_mm")
         held = is_held(self.rec, k, self.meta)
         spans = self.fault_spans(k) + [[round(x, 3), round(y, 3), "frozen", "frozen: frames arriving, setpoint "
-                                        "not following"] for x, y in frozen_spans(self.meta, k)]
+                                        "not following"] for x, y in frozen_spans(self.meta, k)] + self.safe_spans()
         ends = [{"y": y, "label": f"software end position {y:g} mm (seed 6.2, Fig 6-14)"} for y in SOFT_END_MM]
         if held:
             self.add(f"{a}-stroke", f"Actuator {k}: held", f"Actuator {k} is held, not driven by the program: "
@@ -178,6 +178,12 @@ class _Charts:
         if fault:
             self.at.setdefault(f"{a}.fault_events", (f"{a}-stroke", max(fault[0][0] - 2.0, float(t[0])),
                                                      min(fault[0][1] + 2.0, float(t[-1]))))
+        safe = [s for s in spans if s[2] == "safe"]
+        if safe:        # the fail-safe program's figures, on the first axis's chart (or the axis they name)
+            where = (f"{a}-stroke", max(safe[0][0] - 2.0, float(t[0])), min(safe[-1][1] + 2.0, float(t[-1])))
+            for m in (self.result.measurements if self.result is not None else []):
+                if m.name.startswith("safe.") and (f".{a}" in m.name or k == 1):
+                    self.at[m.name] = where
         frozen = [s for s in spans if s[2] == "frozen"]
         if frozen:
             self.at.setdefault("frozen_s", (f"{a}-stroke", max(frozen[0][0] - 2.0, float(t[0])),
@@ -189,6 +195,12 @@ class _Charts:
             self.add(f"{a}-valve", f"Actuator {k}: valve spool", f"Actuator {k}: the proportional valve's spool "
                      "position the controller commanded (-1..1, 0 = centre).", "spool [1]", t,
                      [_series("spool", COLOURS["other"], spool, 3)], [{"y": 0.0, "label": "centre"}], spans)
+
+    def safe_spans(self) -> list[list]:
+        """Where a fail-safe program held its safe state or ramped back (FW200 <> 0, ``plc.safe_status``)."""
+        st = channel(self.rec, "plc.safe_status")
+        return [] if st is None else _spans(self.t, np.nan_to_num(st) != 0, "safe",
+                                            "fail-safe program: safe state or the way back (FW200 <> 0)")
 
     def fault_spans(self, k: int) -> list[list]:
         scon = channel(self.rec, f"a{k}.scon")

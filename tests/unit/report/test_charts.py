@@ -121,3 +121,18 @@ def test_the_fragment_is_offline_and_names_every_chart():
     for c in d["charts"]:
         assert f'id="chart-{c["id"]}"' in page and f'data-chart="{c["id"]}"' in page
     assert "<script src" not in page and "uPlot" in page and 'id="hil-zoom-all"' in page
+
+
+def test_a_fail_safe_programs_safe_state_is_shaded_and_its_failures_linked():
+    rec = _recording()
+    t = rec["t_s"]
+    cols = {c: rec[c] for c in rec.channels}
+    cols["plc.safe_status"] = np.where((t > 8.0) & (t < 11.0), 5.0, 0.0)
+    r = _result()
+    r.add(Measurement("safe.reached_after_fault_s", 0.9, "s", None, 0.5, "README"))
+    d = chart_data(cols, r)
+    stroke = next(c for c in d["charts"] if c["id"] == "a1-stroke")
+    safe = [s for s in stroke["spans"] if s[2] == "safe"]
+    assert len(safe) == 1 and safe[0][0] == pytest.approx(8.0, abs=0.01) and safe[0][1] == pytest.approx(11.0, abs=0.01)
+    link = d["links"]["safe.reached_after_fault_s"]
+    assert link["chart"] == "a1-stroke" and link["t0"] <= 8.0 and link["t1"] >= 11.0
