@@ -17,7 +17,7 @@ COMMAND_MODULES = [
     "hil.bench.commands",
     "hil.bench.realtime",
     "hil.bench.safe_status",
-    "hil.bench.compile_cache",
+    "hil.bench.cache_command",
     "hil.campaign.commands",
     "hil.tuning.commands",
     "hil.calibration.commands",

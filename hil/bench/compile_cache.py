@@ -1,4 +1,5 @@
-"""Where the compiled code lives, and `hil cache info|clear`.
+"""Where the compiled code lives: its directories, what they hold, and clearing them (`hil cache`,
+hil.bench.cache_command).
 
 Two kinds of files, both rebuilt on the next run when removed:
 
@@ -16,7 +17,6 @@ from __future__ import annotations
 
 import os
 import stat
-import sys
 import tempfile
 from pathlib import Path
 
@@ -89,34 +89,3 @@ def clear() -> int:
             f.unlink(missing_ok=True)
             removed += 1
     return removed
-
-
-# --- `hil cache` ----------------------------------------------------------------------------
-def cmd_cache(args) -> int:
-    try:
-        if args.action == "clear":
-            print(f"removed {clear()} files; the next run compiles the loop afresh (about half a minute)")
-            return 0
-        rows = info()
-    except OSError as exc:    # a command module below hil.bench.commands: its own one-line error
-        print(f"hil: error: {exc}", file=sys.stderr)
-        return 2
-    width = max(len(r["what"]) for r in rows)
-    for r in rows:
-        print(f"{r['what']:<{width}}  {r['files']:4d} files  {r['bytes'] / 1e6:7.1f} MB  {r['dir']}")
-    total = sum(r["bytes"] for r in rows)
-    print(f"{'total':<{width}}  {sum(r['files'] for r in rows):4d} files  {total / 1e6:7.1f} MB")
-    return 0
-
-
-def register(sub) -> None:
-    """Add `hil cache` to the `hil` subcommands."""
-    p = sub.add_parser("cache", help="where the compiled lock-step loop is cached; clear it",
-                       description="info: every directory holding the compiled loop's generated modules and "
-                       "numba's machine code, with file counts and sizes. clear: remove them all; the next "
-                       "run compiles afresh (about half a minute on 2 cores) and says so. Directories: "
-                       "$HIL_COMPILED_CACHE (else ~/.cache/motion_hil) and $NUMBA_CACHE_DIR (else beside "
-                       "the sources).\nExit: 0 done, 2 no usable cache directory.")
-    p.add_argument("action", nargs="?", default="info", choices=("info", "clear"), metavar="ACTION",
-                   help="info (default) or clear")
-    p.set_defaults(func=cmd_cache)

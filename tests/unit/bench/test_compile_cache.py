@@ -94,3 +94,17 @@ def test_compile_pending_without_numbas_cache_says_no():
     class NotNumba:
         run_scans = staticmethod(lambda x: x)
     assert compiled_loop.compile_pending(NotNumba) is False
+
+
+def test_cache_build_runs_each_command_as_a_process_and_says_what_it_did(monkeypatch, capsys):
+    import io
+    from hil.bench import cache_command
+    monkeypatch.setattr(cache_command, "BUILD", (("lap", "synthetic", "--duration", "0.5"),))
+    out = io.StringIO()
+    took = cache_command.build(out)
+    line = out.getvalue().strip()
+    assert line.startswith("hil lap synthetic --duration 0.5: ") and line.split(": ")[1].split(",")[0] in (
+        "compiled", "loaded") and took > 0
+    monkeypatch.setattr(cache_command, "BUILD", (("lap", "no-such-lap"),))
+    with pytest.raises(OSError, match="hil lap no-such-lap exited 2: .*no-such-lap"):
+        cache_command.build(io.StringIO())
