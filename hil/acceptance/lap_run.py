@@ -68,7 +68,8 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
         bar.update(100)      # the run is complete, whatever the last periodic report said
     run.metadata.update(lap=str(lap), cueing=mode, platform=platform, program=str(program or PROGRAMS[platform]),
                         load_case=rig.load.name, telemetry_counts=dict(stream.counts), control=rig.control,
-                        cmax=rig.cfg.cmax_summary())
+                        cmax=rig.cfg.cmax_summary(),
+                        platform_joints_m=[[float(v) for v in j] for j in rig.platform.platform_joints_m])
     if rig.design is not None:
         run.metadata["control_design"] = rig.design.summary()
     failsafe = reports_safe_state(program or PROGRAMS[platform])

@@ -24,6 +24,10 @@ BUILD = (("step-test", "--axis", "1"), ("step-test", "--axis", "2"),
          ("lap", "synthetic", "--platform", "3dof", "--cueing", "3dof", "--duration", "2", "--control", "platform"))
 
 
+#: the longest one BUILD command may take (a compile from empty is about half a minute on 2 cores)
+BUILD_TIMEOUT_S = 600.0
+
+
 def build(stream=sys.stdout) -> float:
     """Run every ``BUILD`` command once (report in a temporary directory); one line each; the seconds taken."""
     import subprocess
@@ -33,7 +37,7 @@ def build(stream=sys.stdout) -> float:
         for i, argv in enumerate(BUILD):
             t0 = time.perf_counter()
             r = subprocess.run([sys.executable, "-m", "hil.cli", *argv, "--plots", "none", "--report",
-                                f"{tmp}/{i}"], capture_output=True, text=True)
+                                f"{tmp}/{i}"], capture_output=True, text=True, timeout=BUILD_TIMEOUT_S)
             if r.returncode not in (0, 1):       # 1 is a FAIL verdict: the loop ran
                 last = (r.stderr.strip().splitlines() or ["no message"])[-1]
                 raise OSError(f"hil {' '.join(argv)} exited {r.returncode}: {last}")
@@ -43,6 +47,7 @@ def build(stream=sys.stdout) -> float:
 
 
 def cmd_cache(args) -> int:
+    import subprocess
     from hil.bench.compile_cache import clear, info
     try:
         if args.action == "clear":
@@ -52,7 +57,7 @@ def cmd_cache(args) -> int:
         if args.action == "build":
             print(f"all built in {build():.1f} s")
         rows = info()
-    except OSError as exc:
+    except (OSError, subprocess.TimeoutExpired) as exc:
         print(f"hil: error: {exc}", file=sys.stderr)
         return 2
     width = max(len(r["what"]) for r in rows)
@@ -72,7 +77,7 @@ def register(sub) -> None:
                        "install` does it), so a first run does not. clear: remove them all; the next run "
                        "compiles afresh (about half a minute) and says so. Directories: $HIL_COMPILED_CACHE "
                        "(else ~/.cache/motion_hil) and $NUMBA_CACHE_DIR (else beside the sources).\n"
-                       "Exit: 0 done, 2 no usable cache directory.")
+                       "Exit: 0 done, 2 no usable cache directory or a build command failed.")
     p.add_argument("action", nargs="?", default="info", choices=("info", "clear", "build"), metavar="ACTION",
                    help="info (default), build or clear")
     p.set_defaults(func=cmd_cache)

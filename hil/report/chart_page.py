@@ -149,8 +149,9 @@ function syncX(src) {
   syncing = false;
   showRange();
 }
+let hovered = null;          // the chart under the pointer: only it tells the 3-D view the time
 function onCursor(u) {
-  if (external || !bus) return;
+  if (external || !bus || u !== hovered) return;
   const left = u.cursor.left;
   if (left === null || left === undefined || left < 0) return;
   bus.publish(u.posToVal(left, "x"), "charts");
@@ -163,12 +164,15 @@ function make(c, el) {
     width: Math.max(el.clientWidth, 300), height: H, series: series,
     scales: {x: {time: false}, y: {range: rangeWith(c.lines)}},
     axes: [{label: "time [s]", size: 40, labelSize: 18}, {label: c.y_label, size: 60, labelSize: 18}],
-    cursor: {sync: {key: "hil-time"}, drag: {x: true, y: false, setScale: true}, bind: {dblclick: () => () => null}},
+    cursor: {sync: {key: "hil-time", scales: ["x", null]}, drag: {x: true, y: false, setScale: true},
+             bind: {dblclick: () => () => null}},
     hooks: {drawClear: [(u) => drawSpans(u, c)], draw: [(u) => drawLines(u, c)],
             setScale: [(u, key) => { if (key === "x") syncX(u); }], setCursor: [onCursor]},
   };
   const u = new uPlot(opts, [c.t].concat(c.series.map((s) => s.values)), el);
   u.hilId = c.id;
+  u.over.addEventListener("mouseenter", () => { hovered = u; });
+  u.over.addEventListener("mouseleave", () => { if (hovered === u) hovered = null; });
   u.over.addEventListener("dblclick", () => setAll(T0, T1));
   u.over.addEventListener("wheel", (e) => {
     e.preventDefault();
@@ -220,7 +224,7 @@ window.addEventListener("resize", () => {
   resizing = setTimeout(() => plots.forEach((u) => u.setSize({width: Math.max(u.root.parentNode.clientWidth, 300),
                                                               height: H})), 100);
 });
-showRange();
+setAll(T0, T1);              // every chart on the whole run, whatever its own data's first sample
 const byId = (id) => plots.find((u) => u.hilId === id);
 window.hilCharts = {ids: () => plots.map((u) => u.hilId), range: range, setRange: setAll, focus: focusChart,
                     full: () => [T0, T1], cursorTime: (id) => { const u = byId(id), x = u && u.cursor.left;

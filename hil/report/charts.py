@@ -44,15 +44,15 @@ import numpy as np
 from hil import table_5_1
 from hil.acceptance.antiphase import antiphase
 from hil.acceptance.signals import bit, motion_series
-from hil.control.fhpp import S_FAULT
+from hil.control.fhpp import S_ACK, S_FAULT
+from hil.report.html import json_floats
 from hil.report.channels import SPAN_RESOLUTION, actuators_in, channel, frozen_spans, is_held, mask_spans
+from hil.stroke_window import STROKE_REF_MM, STROKE_WINDOW_MM
 
 #: points per series drawn over the whole recording (two per bin: a bin's min and max)
 MAX_POINTS = 5000
 #: seed 6.2, Fig 6-14: the CMAX software end positions of every axis [mm]
-SOFT_END_MM = (10.0, 130.0)
-#: the stroke about which Table 5-1 position is measured (seed 6.2, Fig 6-14) [mm]
-STROKE_REF_MM = 70.0
+SOFT_END_MM = tuple(float(v) for v in STROKE_WINDOW_MM)
 #: a failure link shows this much either side of where it happens [s]
 LINK_HALF_SPAN_S = 4.0
 COLOURS = {"cmd": "#2ca02c", "nominal": "#ff7f0e", "actual": "#1f77b4", "raw": "#9467bd", "judged": "#d62728",
@@ -89,11 +89,6 @@ def decimate_aligned(t: np.ndarray, ys: Sequence[np.ndarray], max_points: int = 
     return td, out
 
 
-def _json(a: np.ndarray, digits: int) -> list:
-    a = np.round(np.asarray(a, dtype=np.float64), digits)
-    return [float(v) if math.isfinite(v) else None for v in a.tolist()]
-
-
 def _series(label: str, colour: str, values: np.ndarray, digits: int = 3, **kw) -> dict:
     return {"label": label, "colour": colour, "values": values, "digits": digits, **kw}
 
@@ -107,8 +102,10 @@ def _spans(t: np.ndarray, mask: np.ndarray, kind: str, label: str) -> list[list]
 class _Charts:
     """The charts of one recording, built in page order; ``at[name]`` says where a measurement is seen."""
 
-    def __init__(self, recording, result, max_points: int, time_channel: str):
+    def __init__(self, recording, result, max_points: int, time_channel: str, limits: Mapping[str, float],
+                 stroke_ref_mm: float):
         self.rec, self.result, self.max_points = recording, result, max_points
+        self.limits, self.stroke_ref_mm = dict(limits), stroke_ref_mm
         self.meta = result.metadata if result is not None else {}
         self.t = np.asarray(recording[time_channel], dtype=np.float64)
         self.charts: list[dict] = []
@@ -116,7 +113,26 @@ class _Charts:
         self.peaks: dict[str, dict] = {}
         lap = self.meta.get("lap_start_s")
         self.lap_start = float(lap) if isinstance(lap, (int, float)) and math.isfinite(lap) else float(self.t[0])
+        self.in_lap = self.t >= self.lap_start
 
+    def judged(self, k: int, ack: bool = True, passing: bool = True) -> np.ndarray:
+        """Where axis k's tracking is judged (hil.acceptance.lap ``_axis``): in the lap, ACK set (SPOS, where
+        recorded; ``ack``), setpoints live (outside its frozen intervals) and the program passing the frames
+        on (``passing``). Roll takes all but ACK (lap_run.roll_measurements), the rear pair only the lap
+        and live setpoints (lap ``_rear_pair``)."""
+        t, m = self.t, self.in_lap.copy()
+        spos = channel(self.rec, f"a{k}.spos") if ack else None
+        if spos is not None:
+            m &= ((np.nan_to_num(spos).astype(np.int64) >> (S_ACK - 8)) & 1).astype(bool)
+        for f in self.meta.get("frozen") or ():
+            d = f if isinstance(f, Mapping) else vars(f)
+            if int(d["axis"]) == k:
+                t0, t1 = float(d.get("t_start_s", d.get("t_start"))), float(d.get("t_end_s", d.get("t_end")))
+                m &= ~((t >= t0) & (True if d.get("to_end") else (t < t1)))
+        safe = channel(self.rec, "plc.safe_status") if passing else None
+        if safe is not None:
+            m &= safe == 0
+        return m
     def value(self, name: str) -> float | None:
         if self.result is None:
             return None
@@ -129,14 +145,17 @@ class _Charts:
         out = []
         for s, y in zip(series, ys):
             d = {k: v for k, v in s.items() if k not in ("values", "digits")}
-            d["values"] = _json(y, s["digits"])
+            d["values"] = json_floats(y, s["digits"])
             out.append(d)
         self.charts.append({"id": cid, "title": title, "caption": caption, "y_label": y_label,
-                            "t": _json(td, 3), "series": out, "lines": list(lines), "spans": list(spans)})
+                            "t": json_floats(td, 3), "series": out, "lines": list(lines), "spans": list(spans)})
 
     def see(self, names: Sequence[str], cid: str, t: np.ndarray, y: np.ndarray | None = None,
-            where: str = "absmax") -> None:
-        """Measurements ``names`` are seen on chart ``cid``, at the peak of ``y`` (or over all of ``t``)."""
+            where: str = "absmax", mask: np.ndarray | None = None) -> None:
+        """Measurements ``names`` are seen on chart ``cid``, at the peak of ``y`` where ``mask`` holds (the
+        samples the measurement takes), or over all of ``t``."""
+        if y is not None and mask is not None:
+            y = np.where(mask, y, np.nan)
         if y is None or not np.isfinite(y).any():
             t0, t1 = float(t[0]), float(t[-1])
         else:
@@ -172,18 +191,18 @@ class _Charts:
         self.add(f"{a}-stroke", f"Actuator {k}: stroke",
                  f"Actuator {k}: the frame's stroke, the CMAX nominal and the actual stroke, with the software end "
                  "positions; FAULT intervals red, frozen ones grey.", "stroke [mm]", t, series, ends, spans)
-        self.see([f"{a}.actual_max_mm", f"{a}.piston_max_mm"], f"{a}-stroke", t, actual, "max")
-        self.see([f"{a}.actual_min_mm", f"{a}.piston_min_mm"], f"{a}-stroke", t, actual, "min")
+        self.see([f"{a}.actual_max_mm"], f"{a}-stroke", t, actual, "max", self.in_lap)
+        self.see([f"{a}.actual_min_mm"], f"{a}-stroke", t, actual, "min", self.in_lap)
         fault = [s for s in spans if s[2] == "fault"]
         if fault:
             self.at.setdefault(f"{a}.fault_events", (f"{a}-stroke", max(fault[0][0] - 2.0, float(t[0])),
                                                      min(fault[0][1] + 2.0, float(t[-1]))))
         safe = [s for s in spans if s[2] == "safe"]
-        if safe:        # the fail-safe program's figures, on the first axis's chart (or the axis they name)
+        if safe:        # the fail-safe program's figures (of every axis) on the first driven axis's chart
             where = (f"{a}-stroke", max(safe[0][0] - 2.0, float(t[0])), min(safe[-1][1] + 2.0, float(t[-1])))
             for m in (self.result.measurements if self.result is not None else []):
-                if m.name.startswith("safe.") and (f".{a}" in m.name or k == 1):
-                    self.at[m.name] = where
+                if m.name.startswith("safe."):
+                    self.at.setdefault(m.name, where)
         frozen = [s for s in spans if s[2] == "frozen"]
         if frozen:
             self.at.setdefault("frozen_s", (f"{a}-stroke", max(frozen[0][0] - 2.0, float(t[0])),
@@ -212,11 +231,11 @@ class _Charts:
         a = f"a{k}"
         series = []
         lag = self.value(f"{a}.cmd_lag_s")
-        judged = None
+        judged, live = None, self.judged(k)
         if cmd is not None:
             if lag is not None:
                 delayed = np.interp(t - lag, t, cmd, left=np.nan)
-                judged = np.where(t >= self.lap_start, actual - delayed, np.nan)
+                judged = np.where(live, actual - delayed, np.nan)
                 series.append(_series(f"actual - commanded, {lag:.3f} s lag removed (judged)", COLOURS["judged"],
                                       judged, 3))
             series.append(_series("actual - commanded (raw)", COLOURS["raw"], actual - cmd, 3, dash=[4, 3]))
@@ -224,18 +243,19 @@ class _Charts:
             series.append(_series("actual - CMAX nominal", COLOURS["nominal"], actual - nominal, 3))
         if not series:
             return
-        spans = [[round(float(t[0]), 3), round(self.lap_start, 3), "unjudged", "before the lap: not judged"]] \
-            if self.lap_start > t[0] else []
+        spans = _spans(t, ~live, "unjudged", "not judged: before the lap, no ACK, frozen or the program's safe "
+                       "state")
         band = [{"y": s * tolerance_mm, "label": f"{'+-'[s < 0]}{tolerance_mm:g} mm (Table 3-1)"} for s in (1, -1)]
         self.add(f"{a}-error", f"Actuator {k}: tracking error",
-                 f"Actuator {k}: actual - commanded after the measured lag (the judged {a}.cmd_tracking_* figures), "
-                 "the same without the lag removed, and actual - CMAX nominal.", "error [mm]", t, series, band, spans)
+                 f"Actuator {k}: actual - commanded after the measured lag (the judged {a}.cmd_tracking_* figures, "
+                 "drawn where they are taken), the same without the lag removed, and actual - CMAX nominal; what is "
+                 "not judged shaded.", "error [mm]", t, series, band, spans)
         if judged is not None:
             self.see([f"{a}.cmd_lag_s", f"{a}.cmd_tracking_p95_mm", f"{a}.cmd_tracking_rms_mm",
                       f"{a}.cmd_tracking_max_mm"], f"{a}-error", t, judged)
         if nominal is not None:
             self.see([f"{a}.tracking_p95_mm", f"{a}.tracking_rms_mm", f"{a}.tracking_max_mm",
-                      f"{a}.final_error_mm"], f"{a}-error", t, actual - nominal)
+                      f"{a}.final_error_mm"], f"{a}-error", t, actual - nominal, mask=live)
 
     def motion(self, k, t, actual, smooth_s) -> None:
         a = f"a{k}"
@@ -244,10 +264,10 @@ class _Charts:
         if np.count_nonzero(window) < 3:
             return
         smooth = spec.get("smooth_s", smooth_s)
-        tw, pos, vel, acc = motion_for_plot(t[window], (actual[window] - STROKE_REF_MM) / 1000.0, smooth,
+        tw, pos, vel, acc = motion_for_plot(t[window], (actual[window] - self.stroke_ref_mm) / 1000.0, smooth,
                                             spec.get("resample_s"))
         self.peaks[a] = {"position_m": peak(pos), "velocity_m_s": peak(vel), "acceleration_m_s2": peak(acc)}
-        lim = table_5_1.BY_NAME
+        lim = self.limits
         series = [_series("position", COLOURS["actual"], pos / lim["position_m"], 4, scale=lim["position_m"], unit="m"),
                   _series("velocity", COLOURS["nominal"], vel / lim["velocity_m_s"], 4, scale=lim["velocity_m_s"],
                           unit="m/s"),
@@ -256,11 +276,11 @@ class _Charts:
         lines = [{"y": s, "label": f"Table 5-1 limit ({lim['position_m']:g} m, {lim['velocity_m_s']:g} m/s, "
                   f"{lim['acceleration_m_s2']:g} m/s^2)"} for s in (1.0, -1.0)]
         self.add(f"{a}-motion", f"Actuator {k}: Table 5-1",
-                 f"Actuator {k}: the actual stroke about {STROKE_REF_MM:g} mm, its velocity and acceleration as "
+                 f"Actuator {k}: the actual stroke about {self.stroke_ref_mm:g} mm, its velocity and acceleration as "
                  f"fractions of their Table 5-1 limits (smoothing {smooth or 0:g} s, as measured; the legend gives "
                  "the values).", "fraction of the limit", tw, series, lines)
         for key, y in (("position_peak_m", pos), ("velocity_peak_m_s", vel), ("acceleration_peak_m_s2", acc)):
-            self.see([f"{a}.actual.{key}", f"{a}.cmd.{key}"], f"{a}-motion", tw, y)
+            self.see([f"{a}.actual.{key}"], f"{a}-motion", tw, y)     # the commanded peaks: not drawn here
 
     # --- the platform -----------------------------------------------------------------------------
     def platform(self, platform_joints_m) -> None:
@@ -268,27 +288,26 @@ class _Charts:
         if not all(f"a{k}.actual_mm" in rec for k in (1, 2, 3)) or any(is_held(rec, k, self.meta) for k in (2, 3)):
             return
         self.rear_pair()
+        from hil.report.view3d import pose_from_strokes
         b = np.asarray(platform_joints_m, dtype=np.float64)
-        span_mm = 1e3 * float(b[1][1] - b[2][1])
+        span_mm = 1e3 * float(b[1][1] - b[2][1])        # roll as the verdict takes it: stroke2 - stroke3
         cmd = [channel(rec, f"a{k}.stroke_cmd_mm") for k in (1, 2, 3)]
         act = [channel(rec, f"a{k}.actual_mm") for k in (1, 2, 3)]
         lag = self.value("roll.cmd_lag_s")
         roll_series, pitch_series = [], []
         act_roll = np.degrees((act[1] - act[2]) / span_mm)
-        # pitch from the strokes: s1 - (s2 + s3)/2 over the joints' x distance (small angles)
-        x_mm = 1e3 * float(b[0][0] - 0.5 * (b[1][0] + b[2][0]))
-        act_pitch = -np.degrees((act[0] - 0.5 * (act[1] + act[2])) / x_mm)
+        # pitch: the small-angle pose of the strokes over the platform joints (hil.report.view3d)
+        pitch = lambda s: np.degrees(pose_from_strokes(np.column_stack(s), b, self.stroke_ref_mm)[:, 2])  # noqa: E731
         if all(c is not None for c in cmd):
             cmd_roll = np.degrees((cmd[1] - cmd[2]) / span_mm)
             roll_series.append(_series("commanded", COLOURS["cmd"], cmd_roll, 3))
-            pitch_series.append(_series("commanded", COLOURS["cmd"],
-                                        -np.degrees((cmd[0] - 0.5 * (cmd[1] + cmd[2])) / x_mm), 3))
+            pitch_series.append(_series("commanded", COLOURS["cmd"], pitch(cmd), 3))
         roll_series.append(_series("actual", COLOURS["actual"], act_roll, 3))
-        pitch_series.append(_series("actual", COLOURS["actual"], act_pitch, 3))
+        pitch_series.append(_series("actual", COLOURS["actual"], pitch(act), 3))
         err = None
         if roll_series[0]["label"] == "commanded" and lag is not None:
-            err = np.where(t >= self.lap_start, act_roll - np.interp(t - lag, t, roll_series[0]["values"],
-                                                                     left=np.nan), np.nan)
+            live = self.judged(2, ack=False) & self.judged(3, ack=False)
+            err = np.where(live, act_roll - np.interp(t - lag, t, roll_series[0]["values"], left=np.nan), np.nan)
             roll_series.append(_series(f"actual - commanded, {lag:.3f} s lag removed (judged)", COLOURS["judged"],
                                        err, 3))
         for name, body in (("roll", "body.roll_rad"), ("pitch", "body.pitch_rad")):
@@ -303,24 +322,22 @@ class _Charts:
                  "commanded, actual, the error the verdict judges (after the measured lag), and the platform body's.",
                  "roll [deg]", t, roll_series, lines)
         self.see(["roll.error_rms_deg", "roll.gain", "roll.cmd_lag_s"], "roll", t, err)
-        self.add("pitch", "Platform pitch", "Pitch from the strokes (front leg against the rear pair's mean, over "
-                 "the joints' x distance): commanded, actual and the platform body's.", "pitch [deg]", t, pitch_series)
+        self.add("pitch", "Platform pitch", "Pitch from the strokes (their small-angle pose over the platform "
+                 "joints): commanded, actual and the platform body's.", "pitch [deg]", t, pitch_series)
 
     def limit(self, name: str) -> float | None:
         m = next((m for m in self.result.measurements if m.name == name), None) if self.result else None
         return float(m.high) if m is not None and m.high is not None else None
 
     def rear_pair(self) -> None:
-        rec, t = self.rec, self.t
-        sel = t >= self.lap_start
-        e = [channel(rec, f"a{k}.actual_mm") - channel(rec, f"a{k}.nominal_mm") for k in (2, 3)]
+        """As hil.acceptance.lap ``_rear_pair``: over the lap, the errors NaN where a rear axis is not live."""
+        rec, t, sel = self.rec, self.t, self.in_lap
         n = [channel(rec, f"a{k}.nominal_mm") for k in (2, 3)]
         if any(x is None for x in n) or np.count_nonzero(sel) < 10:
             return
-        for k in (2, 3):
-            for a, b in frozen_spans(self.meta, k):
-                sel = sel & ~((t >= a) & (t <= b))
-        err = np.where(sel, 0.5 * (e[0] - e[1]), np.nan)
+        both = self.judged(2, ack=False, passing=False) & self.judged(3, ack=False, passing=False)
+        e = [np.where(both, channel(rec, f"a{k}.actual_mm") - n[i], np.nan) for i, k in enumerate((2, 3))]
+        err = 0.5 * (e[0] - e[1])
         ap = antiphase(t[sel], e[0][sel], e[1][sel], n[0][sel], n[1][sel])
         wt = np.asarray(ap.window_t, dtype=np.float64)
         p2p = np.full(t.size, np.nan)
@@ -362,20 +379,23 @@ class _Charts:
 
 def chart_data(recording, result=None, *, tolerance_mm: float = 1.0, smooth_s: float | None = 0.02,
                max_points: int = MAX_POINTS, extra: Sequence[tuple] = (), time_channel: str = "t_s",
-               platform_joints_m=None) -> dict[str, Any] | None:
+               platform_joints_m=None, limits: Mapping[str, float] | None = None,
+               stroke_ref_mm: float = STROKE_REF_MM) -> dict[str, Any] | None:
     """The page's charts (JSON-able, ``hil-charts/1``; module doc), or None without samples.
 
-    ``links``: per failed measurement a chart shows, {chart, t0, t1}; ``plotted_peaks``: per
-    actuator the Table 5-1 peaks its motion chart shows.
+    ``limits``: Table 5-1 by name (default hil.table_5_1); ``platform_joints_m``: for roll and pitch
+    (default the run's ``metadata['platform_joints_m']``, else seed 2.3.1). ``links``: per failed
+    measurement a chart shows, {chart, t0, t1}; ``plotted_peaks``: per actuator the Table 5-1 peaks
+    its motion chart shows.
     """
     if recording is None or time_channel not in recording or len(recording[time_channel]) < 2:
         return None
-    c = _Charts(recording, result, max_points, time_channel)
+    c = _Charts(recording, result, max_points, time_channel, limits or table_5_1.BY_NAME, stroke_ref_mm)
     for k in actuators_in(recording):
         c.actuator(k, tolerance_mm, smooth_s)
     if platform_joints_m is None:
         from hil.report.view3d import SEED_GEOMETRY
-        platform_joints_m = SEED_GEOMETRY["platform_joints_m"]
+        platform_joints_m = c.meta.get("platform_joints_m") or SEED_GEOMETRY["platform_joints_m"]
     c.platform(platform_joints_m)
     units = getattr(recording, "units", {}) or {}
     c.extra(extra, units)

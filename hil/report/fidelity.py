@@ -1,4 +1,4 @@
-"""The report of `hil fidelity`: report.json (the bench schema), index.html and one plot per sensed channel."""
+"""The report of `hil fidelity`: report.json (the bench schema), index.html with one chart per sensed channel."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -12,7 +12,7 @@ from hil.telemetry.stream import DT_S
 
 
 def write_report(ev: dict, meta: dict, out_dir: Path):
-    """report.json (the bench schema), index.html and one PNG per channel in out_dir; returns the verdict."""
+    """report.json (the bench schema) and index.html with one chart per channel in out_dir; returns the verdict."""
     res = measurements(ev, meta)
     t = DT_S * np.arange(len(ev["vehicle"]))
     cols = {"t_s": t}

@@ -14,6 +14,8 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 _CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:2em;color:#222}
 h1{margin-bottom:.2em}.verdict{font-size:1.6em;font-weight:bold;padding:.2em .6em;border-radius:.3em;
@@ -33,6 +35,12 @@ figure{margin:1.5em 0}figcaption{font-size:.9em;color:#555}img{max-width:100%;bo
 #: the time the charts and the 3-D view share: each publishes what it shows, the others follow
 TIME_BUS_JS = ("window.hilTime={subs:[],subscribe:function(from,fn){this.subs.push([from,fn]);},"
                "publish:function(t,from){this.subs.forEach(function(s){if(s[0]!==from)s[1](t);});}};")
+
+
+def json_floats(a, digits: int) -> list:
+    """A JSON-able list of an array's values rounded to ``digits``, None where not finite (strict JSON)."""
+    a = np.round(np.asarray(a, dtype=np.float64), digits)
+    return [float(v) if math.isfinite(v) else None for v in a.tolist()]
 
 
 def script_json(data: Mapping) -> str:

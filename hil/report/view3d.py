@@ -43,14 +43,13 @@ import numpy as np
 from hil.acceptance.signals import bit
 from hil.control.fhpp import S_FAULT
 from hil.report.channels import SPAN_RESOLUTION, channel, frozen_spans, is_held, mask_spans
-from hil.report.html import script_json
+from hil.report.html import json_floats, script_json
+from hil.stroke_window import STROKE_REF_MM
 
 #: the most frames embedded in the page (the brief's ~2,000: about 150 kB of JSON)
 MAX_FRAMES = 2000
 #: frames per second of recording time while that stays under MAX_FRAMES
 FRAME_RATE_HZ = 20.0
-#: the reference zero point of the strokes (mm): the platform at its neutral height
-STROKE_REF_MM = 70.0
 #: seed 2.3.1 geometry (fixtures/rig.yaml ``platform``), m: base joints A1..A3 (frame A), platform
 #: joints B1..B3 (frame B), and the height of frame B over frame A with every stroke at STROKE_REF_MM
 SEED_GEOMETRY = {
@@ -62,12 +61,6 @@ SEED_GEOMETRY = {
 LEGS = (1, 2, 3)
 #: the exaggerations offered for strokes and angles (about the neutral pose)
 EXAGGERATION = (1, 5, 10)
-
-
-def _rounded(a: np.ndarray, digits: int) -> list:
-    """A JSON-able list: rounded floats, None where not finite."""
-    a = np.round(np.asarray(a, dtype=np.float64), digits)
-    return [float(v) if math.isfinite(v) else None for v in a.tolist()]
 
 
 def frame_indices(t: np.ndarray, max_frames: int = MAX_FRAMES, rate_hz: float = FRAME_RATE_HZ) -> np.ndarray:
@@ -158,13 +151,13 @@ def view_data(recording, metadata: Mapping | None = None, time_channel: str = "t
     lap_start = meta.get("lap_start_s")
 
     def pose(p: np.ndarray, strokes: np.ndarray, source: str) -> dict:
-        return {"heave_mm": _rounded(p[:, 0], 2), "roll_rad": _rounded(p[:, 1], 5),
-                "pitch_rad": _rounded(p[:, 2], 5), "strokes_mm": [_rounded(strokes[:, j], 2) for j in range(3)],
+        return {"heave_mm": json_floats(p[:, 0], 2), "roll_rad": json_floats(p[:, 1], 5),
+                "pitch_rad": json_floats(p[:, 2], 5), "strokes_mm": [json_floats(strokes[:, j], 2) for j in range(3)],
                 "source": source}
 
     return {
         "format": "hil-view3d/1",
-        "t": _rounded(t[idx], 3),
+        "t": json_floats(t[idx], 3),
         "t_end": round(float(t[-1]), 3),
         "lap_start_s": float(lap_start) if isinstance(lap_start, (int, float)) and math.isfinite(lap_start)
         else None,

@@ -25,6 +25,7 @@ from hil.report.html import render_html
 from hil.report.view3d import view3d_fragment
 from hil.report.channels import SPAN_RESOLUTION, actuators_in, channel, frozen_spans, is_held, mask_spans
 from hil.table_5_1 import BY_NAME as TABLE_5_1
+from hil.stroke_window import STROKE_REF_MM
 from plc_emulator.input_error import InputError
 
 #: report kinds; "step" adds the Fig 3-9 style step-response plot
@@ -34,8 +35,6 @@ KINDS = ("lap", "step", "bench", "fidelity")
 PLOT_MODES = ("html", "png", "none")
 #: the CMAX position tolerance of seed Table 3-1 (mm)
 TOLERANCE_MM = 1.0
-#: stroke about which Table 5-1 position is measured: reference zero point 70 mm (seed 6.2, Fig 6-14)
-STROKE_REF_MM = 70.0
 
 @dataclass
 class ReportFiles:
@@ -86,7 +85,9 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
     writes ``recording.npz`` next to them. ``plots`` (``PLOT_MODES``): "html" draws the page's
     interactive charts only (hil.report.charts; the default), "png" the PNGs above too, "none"
     neither (the measurements, the recording and the page with its 3-D view).
-    ``platform_joints_m`` is the platform's joints for the roll and pitch charts (default seed 2.3.1).
+    ``platform_joints_m`` is the platform's joints for the roll and pitch charts (default the run's
+    ``metadata['platform_joints_m']``, else seed 2.3.1); ``limits``, ``stroke_ref_mm`` and
+    ``smooth_s`` are the charts' too, ``max_points`` the PNGs' (the charts keep ``charts.MAX_POINTS``).
     """
     if kind not in KINDS:
         raise ValueError(f"report kind {kind!r}: expected one of {', '.join(KINDS)}")
@@ -111,17 +112,18 @@ def write_report(result: TestResult, recording: Recorder | Mapping[str, np.ndarr
         # written beside the charts and the page (zlib lets go of the GIL): joined before report.json names it
         saving = ThreadPoolExecutor(1, thread_name_prefix="recording.npz")
         saved = saving.submit(_guarded, files, "recording.npz", lambda: recording.save(out / "recording.npz"))
-    has_samples = recording is not None and len(_time(recording, time_channel)) > 0
+    has_samples = plots != "none" and recording is not None and len(_time(recording, time_channel)) > 0
     charts, links = "", {}
-    if plots != "none" and has_samples:
+    if has_samples:
         data = _guarded(files, "charts", lambda: chart_data(
             recording, result, tolerance_mm=tolerance_mm, smooth_s=smooth_s, extra=extra_plots,
-            time_channel=time_channel, platform_joints_m=platform_joints_m))
-        if data is not None:
+            time_channel=time_channel, platform_joints_m=platform_joints_m, limits=limits,
+            stroke_ref_mm=stroke_ref_mm))
+        charts = (_guarded(files, "charts", lambda: render_charts(data)) or "") if data is not None else ""
+        if charts:        # a link needs its chart on the page
             files.plotted_peaks.update(data["plotted_peaks"])
             files.charts = [c["id"] for c in data["charts"]]
             links = data["links"]
-            charts = _guarded(files, "charts", lambda: render_charts(data)) or ""
     if plots == "png" and has_samples:
         for name, draw in _plots(out, recording, result, kind, tolerance_mm, stroke_ref_mm,
                                  dict(limits or TABLE_5_1), smooth_s, max_points, extra_plots, time_channel):

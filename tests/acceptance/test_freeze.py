@@ -8,6 +8,9 @@ fault. A normal 2-DOF lap must have no frozen interval.
 """
 from __future__ import annotations
 
+import json
+import re
+
 import pytest
 
 from hil.acceptance.lap import lap_measurements
@@ -66,7 +69,11 @@ def test_encoder_fault_on_axis_3_freezes_all_three_axes_at_p4_step_0(repo, repor
     assert result.metadata["findings"] == [text]
     out = report_dir("freeze-3dof-encoder-a3", expect="FAIL")
     files = write_report(result, run.recording, out, kind="lap", save_recording=True)
-    assert "frozen interval(s)" in files.html.read_text()
+    page = files.html.read_text()
+    charts = json.loads(re.search(r'id="hil-charts-data">(.*?)</script>', page, re.S).group(1))["charts"]
+    for f in frozen:         # every frozen axis's stroke chart shades its interval
+        spans = [s for s in next(c for c in charts if c["id"] == f"a{f.axis}-stroke")["spans"] if s[2] == "frozen"]
+        assert [s[:2] for s in spans] == [[round(f.t_start_s, 3), round(f.t_end_s, 3)]], (f, spans)
 
 
 def test_supply_drop_freezes_the_2dof_rig_although_frames_keep_coming(repo):

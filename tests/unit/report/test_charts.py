@@ -136,3 +136,25 @@ def test_a_fail_safe_programs_safe_state_is_shaded_and_its_failures_linked():
     assert len(safe) == 1 and safe[0][0] == pytest.approx(8.0, abs=0.01) and safe[0][1] == pytest.approx(11.0, abs=0.01)
     link = d["links"]["safe.reached_after_fault_s"]
     assert link["chart"] == "a1-stroke" and link["t0"] <= 8.0 and link["t1"] >= 11.0
+
+
+def test_the_judged_error_is_drawn_only_where_the_verdict_takes_it():
+    rec = _recording()
+    cols = {c: rec[c] for c in rec.channels}
+    t = cols["t_s"]
+    cols["a1.actual_mm"] = cols["a1.actual_mm"] + np.where((t > 0.5) & (t < 1.0), 80.0, 0.0)   # before the lap
+    frozen = [{"axis": 1, "t_start_s": 9.0, "t_end_s": 11.0}]
+    d = chart_data(cols, _result(frozen=frozen))
+    err = next(c for c in d["charts"] if c["id"] == "a1-error")
+    tt, judged = np.array(err["t"]), np.array(err["series"][0]["values"], dtype=float)
+    assert np.all(np.isnan(judged[(tt > 9.05) & (tt < 10.95)])) and np.isfinite(judged[(tt > 12) & (tt < 13)]).all()
+    unjudged = [s[:2] for s in err["spans"] if s[2] == "unjudged"]
+    assert any(a <= 9.01 and b >= 10.99 for a, b in unjudged) and any(a <= 0.01 and b >= 1.99 for a, b in unjudged)
+    # the stroke peak before the lap (not judged) does not pull the link there
+    r = _result(frozen=frozen)
+    r.add(Measurement("a1.actual_max_mm", 131.0, "mm", None, 130.0, "seed 6.2"))
+    link = chart_data(cols, r)["links"]["a1.actual_max_mm"]
+    lap = t >= 2.0
+    peak = t[lap][np.argmax(cols["a1.actual_mm"][lap])]         # the in-lap peak, not the 150 mm before it
+    assert link["t0"] == pytest.approx(max(peak - 4.0, 0.0), abs=0.01)
+    assert link["t1"] == pytest.approx(min(peak + 4.0, t[-1]), abs=0.01)
