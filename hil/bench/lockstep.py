@@ -19,6 +19,7 @@ from hil.plant import layout as L
 from hil.plant.platform_body import N_B
 from hil.control.cmax import FAULTS
 from hil.cueing.frame import FrameLayout, load_layout
+from hil.bench.gc_pause import gc_paused
 from hil.bench.compiled_loop import TAPE_C, TAPE_S, CompiledRig
 from hil.bench.compiled_run import scan_compiled
 from hil.bench.loop_select import choose_loop
@@ -259,14 +260,15 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
     layout = layout or load_layout()
     loop, fallback = choose_loop(rig, loop, _Tape.ROW_FIELDS)
     engine = CompiledRig(rig) if loop == "compiled" else None
-    startup_s = start_up(rig, startup_limit_s)
-    run = _Lockstep(rig, list(frames), faults, layout, preroll, settle_s)
-    if engine is None:
-        end_t = _scan_interpreted(run, rig, faults, settle_s, progress)
-    else:
-        end_t = scan_compiled(run, engine, settle_s, _Tape.ROW_FIELDS,
-                              lambda t: apply_rig_faults(rig, faults, run.events, t), progress)
-    rec = _recording(run.tape, rig, lap_signals or {})
+    with gc_paused():           # a run makes many small tuples and no cycles (hil.bench.gc_pause)
+        startup_s = start_up(rig, startup_limit_s)
+        run = _Lockstep(rig, list(frames), faults, layout, preroll, settle_s)
+        if engine is None:
+            end_t = _scan_interpreted(run, rig, faults, settle_s, progress)
+        else:
+            end_t = scan_compiled(run, engine, settle_s, _Tape.ROW_FIELDS,
+                                  lambda t: apply_rig_faults(rig, faults, run.events, t), progress)
+        rec = _recording(run.tape, rig, lap_signals or {})
     meta = {"startup_s": startup_s, "lap_start_s": run.lap_start, "preroll_frames": len(run.pre),
             "driven_axes": list(run.axes), "scan_s": rig.scan_s, "faults": faults.describe(), "loop": loop}
     if faults.stall_at_s is not None:   # lap clock [s] of the frames the stalled sender did not send
