@@ -55,44 +55,46 @@ def body_step(B, acc, dt):
 
 @njit(cache=True)
 def physics_substep(P, S, B, BP, dt):
-    """Advance all axes and the platform body one physics sub-step dt [s]."""
+    """Advance all axes and the platform body one physics sub-step dt [s].
+
+    Rows are indexed in place (``P[i, X]``), not taken as views (``p = P[i]``): each view costs an atomic
+    reference count up and down in numba's runtime, which profiles showed as half the compiled lap's
+    time; the arithmetic is the same, so the results are too, bit for bit."""
     acc = joint_forces(S, B, BP)
     n = P.shape[0]
     for i in range(n):
-        p = P[i]
-        s = S[i]
-        if p[P_CLAMPED] != 0.0:
-            s[S_V] = 0.0
-            s[S_A] = 0.0
+        if P[i, P_CLAMPED] != 0.0:
+            S[i, S_V] = 0.0
+            S[i, S_A] = 0.0
             continue
-        tau = p[P_TAU_SPOOL]
+        tau = P[i, P_TAU_SPOOL]
         # spool: first-order lag towards the command (exact discretisation)
         if tau > 0.0:
-            if p[P_SPOOL_DT] != dt or p[P_SPOOL_TAU] != tau:     # the same factor, computed once per (dt, tau)
-                p[P_SPOOL_K] = 1.0 - math.exp(-dt / tau)
-                p[P_SPOOL_DT] = dt
-                p[P_SPOOL_TAU] = tau
-            s[S_SPOOL] += p[P_SPOOL_K] * (s[S_CMD] - s[S_SPOOL])
+            if P[i, P_SPOOL_DT] != dt or P[i, P_SPOOL_TAU] != tau:     # the same factor, computed once per (dt, tau)
+                P[i, P_SPOOL_K] = 1.0 - math.exp(-dt / tau)
+                P[i, P_SPOOL_DT] = dt
+                P[i, P_SPOOL_TAU] = tau
+            S[i, S_SPOOL] += P[i, P_SPOOL_K] * (S[i, S_CMD] - S[i, S_SPOOL])
         else:
-            s[S_SPOOL] = s[S_CMD]
-        x = s[S_X]
-        v = s[S_V]
-        p1 = s[S_P1]
-        p2 = s[S_P2]
-        m1, m2 = chamber_flows(s[S_SPOOL], p1, p2, p[P_PS], p[P_PATM], p[P_C], p[P_B], p[P_LAM],
-                               p[P_DB], p[P_T])
-        dp1, dp2 = chamber_pressure_rates(x, v, p1, p2, m1, m2, p[P_A1], p[P_A2], p[P_L], p[P_V01],
-                                          p[P_V02], p[P_AIN], p[P_AOUT], p[P_APOLY], p[P_T])
-        s[S_P1] = max(p1 + dp1 * dt, 1000.0)
-        s[S_P2] = max(p2 + dp2 * dt, 1000.0)
-        f_p = p1 * p[P_A1] - p2 * p[P_A2] - p[P_PATM] * (p[P_A1] - p[P_A2])
-        f_ext = f_p - p[P_M] * p[P_G] + stop_force(x, v, p[P_L], p[P_KSTOP], p[P_CSTOP]) + s[S_FC]
-        v_new, stuck, a = friction_step(v, f_ext, p[P_M], dt, p[P_FC], p[P_FS], p[P_FV], p[P_VS],
-                                        p[P_VSTICK])
-        s[S_V] = v_new
-        s[S_STUCK] = stuck
-        s[S_A] = a
-        s[S_X] = x + v_new * dt
+            S[i, S_SPOOL] = S[i, S_CMD]
+        x = S[i, S_X]
+        v = S[i, S_V]
+        p1 = S[i, S_P1]
+        p2 = S[i, S_P2]
+        m1, m2 = chamber_flows(S[i, S_SPOOL], p1, p2, P[i, P_PS], P[i, P_PATM], P[i, P_C], P[i, P_B], P[i, P_LAM],
+                               P[i, P_DB], P[i, P_T])
+        dp1, dp2 = chamber_pressure_rates(x, v, p1, p2, m1, m2, P[i, P_A1], P[i, P_A2], P[i, P_L], P[i, P_V01],
+                                          P[i, P_V02], P[i, P_AIN], P[i, P_AOUT], P[i, P_APOLY], P[i, P_T])
+        S[i, S_P1] = max(p1 + dp1 * dt, 1000.0)
+        S[i, S_P2] = max(p2 + dp2 * dt, 1000.0)
+        f_p = p1 * P[i, P_A1] - p2 * P[i, P_A2] - P[i, P_PATM] * (P[i, P_A1] - P[i, P_A2])
+        f_ext = f_p - P[i, P_M] * P[i, P_G] + stop_force(x, v, P[i, P_L], P[i, P_KSTOP], P[i, P_CSTOP]) + S[i, S_FC]
+        v_new, stuck, a = friction_step(v, f_ext, P[i, P_M], dt, P[i, P_FC], P[i, P_FS], P[i, P_FV], P[i, P_VS],
+                                        P[i, P_VSTICK])
+        S[i, S_V] = v_new
+        S[i, S_STUCK] = stuck
+        S[i, S_A] = a
+        S[i, S_X] = x + v_new * dt
     body_step(B, acc, dt)
 
 
