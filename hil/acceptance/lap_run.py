@@ -15,6 +15,7 @@ from hil.perception.stimulus import vehicle_motion
 from hil.cueing.shipped_modes import check_rig_pairing, cueing_mode
 from hil.cueing.source import FrameSource
 from hil.telemetry.lap_names import resolve_lap
+from hil.acceptance.valve_cost import valve_cost_measurements
 from hil.telemetry.stream import DT_S, Stream
 from hil.telemetry.laps import load_lap
 from hil.perception.vestibular import Vestibular
@@ -62,6 +63,7 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
     faults.check_fits(len(frames) * DT_S, MOVING_AXES[platform])
     signals = vestibular_channels(stream, source.result)
     what = f"{Path(str(lap)).name} (cueing {mode}, platform {platform})"
+    params = rig.P.copy()      # the valve and cylinder as built: a fault injection may change them
     with ProgressBar(100, f"lap {what}", enabled=None if progress else False, unit="%") as bar:
         run = run_lockstep(rig, frames, faults, source.layout, progress=lambda f: bar.update(100 * f),
                            lap_signals=signals)
@@ -79,6 +81,7 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
         safe_state_measurements(result, run, faults, rig.cfg.axes[0]["supply_min"] / 1e5)
     if platform == "3dof":
         roll_measurements(result, run, rig.platform.platform_joints_m)
+    valve_cost_measurements(result, run, params)
     if platform == "3dof" and "rear.antiphase_unstable" in {m.name for m in result.measurements}:
         if result["rear.antiphase_unstable"].value:
             v = {m.name[5:]: m.value for m in result.measurements if m.name.startswith("rear.")}

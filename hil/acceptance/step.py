@@ -28,6 +28,7 @@ from hil.perception.vestibular import OTO_THRESHOLD_MPS2
 from hil.plant.platform_body import LoadCase, gravity_force, leg_jacobian, mass_matrix
 from hil.rig.virtual_rig import DEFAULT_RIG, VirtualRig
 from hil.acceptance import signals
+from hil.acceptance.valve_cost import valve_cost_measurements
 from hil.acceptance.measurement import TestResult
 
 APPENDIX_C, THREE_AXIS = hil_fixtures.APPENDIX_C, hil_fixtures.THREE_AXIS
@@ -276,6 +277,7 @@ def run_step(axis: int | tuple[int, ...] = 1, s_from: int = 10, s_to: int = 70, 
     layout = load_layout()
     rig = step_rig(axis, rig_yaml, program, load, axis_overrides, control)
     frames = step_frames(layout, s_from, s_to, settle_s, hold_s, axis)
+    params = rig.P.copy()      # the valve and cylinder as built: a fault injection may change them
     run = run_lockstep(rig, frames, faults, layout, settle_s=0.0)
     run.metadata["control"] = rig.control
     run.metadata["cmax"] = rig.cfg.cmax_summary()
@@ -290,4 +292,5 @@ def run_step(axis: int | tuple[int, ...] = 1, s_from: int = 10, s_to: int = 70, 
             for m in r.measurements:
                 res.add(m)
     every_axis_measurements(res, run, rig, axes, s_from, s_to, t_step, roll_limit_deg)
+    valve_cost_measurements(res, run, params)
     return run, res

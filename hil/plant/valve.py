@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 #: density of air at ISO 8778 reference conditions [kg/m3] and reference temperature [K]
@@ -51,3 +52,23 @@ def chamber_flows(spool, p1, p2, ps, patm, c, b, lam, deadband, temp_k):
     if spool > 0.0:   # P -> 1, 2 -> R: extend
         return iso6358_flow(ps, p1, ck, b, lam, temp_k), -iso6358_flow(p2, patm, ck, b, lam, temp_k)
     return -iso6358_flow(p1, patm, ck, b, lam, temp_k), iso6358_flow(ps, p2, ck, b, lam, temp_k)
+
+
+@njit(cache=True)
+def supply_flow(spool, p1, p2, ps, c, b, lam, deadband, temp_k):
+    """Mass flow [kg/s] drawn from the supply port P at this spool position: into chamber 1 when
+    extending, chamber 2 when retracting, as :func:`chamber_flows` takes it; none while the spool is
+    inside its overlap, and none back into the supply (a chamber above the supply pressure)."""
+    k = spool_opening(spool, deadband)
+    if k == 0.0:
+        return 0.0
+    return max(iso6358_flow(ps, p1 if spool > 0.0 else p2, c * k, b, lam, temp_k), 0.0)
+
+
+@njit(cache=True)
+def supply_flow_series(spool, p1, p2, ps, c, b, lam, deadband, temp_k):
+    """:func:`supply_flow` of each sample of recorded spool and chamber pressures [Pa abs] (arrays)."""
+    out = np.empty(spool.shape[0])
+    for i in range(spool.shape[0]):
+        out[i] = supply_flow(spool[i], p1[i], p2[i], ps, c, b, lam, deadband, temp_k)
+    return out
