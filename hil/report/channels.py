@@ -7,7 +7,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from hil.acceptance.signals import bit
 from hil.bench.recorder import Recorder
+from hil.control.fhpp import S_FAULT
 
 #: an axis whose actual position spans no more than this is drawn as held when the metadata does
 #: not say which axes were driven: one 0.01 mm position unit of the CMAX (FHPP)
@@ -72,3 +74,17 @@ def mask_spans(t: np.ndarray, mask: np.ndarray, min_gap_s: float = 0.0) -> list[
         else:
             out.append((t0, t1))
     return out
+
+
+def fault_mask(recording: Recorder | Mapping[str, np.ndarray], k: int) -> np.ndarray | None:
+    """Where axis k had FAULT (SCON bit 3 of ``a{k}.scon``), or None without that channel."""
+    scon = channel(recording, f"a{k}.scon")
+    return None if scon is None else bit(np.nan_to_num(scon), S_FAULT)
+
+
+def fault_spans(recording: Recorder | Mapping[str, np.ndarray], k: int, t: np.ndarray) -> list[tuple[float, float]]:
+    """(start, end) [s] of axis k's FAULT intervals on ``t``, merged closer than a pixel (SPAN_RESOLUTION)."""
+    f = fault_mask(recording, k)
+    if f is None or not f.any():
+        return []
+    return mask_spans(t, f, (t[-1] - t[0]) / SPAN_RESOLUTION)

@@ -43,10 +43,10 @@ import numpy as np
 
 from hil import table_5_1
 from hil.acceptance.antiphase import antiphase
-from hil.acceptance.signals import bit, motion_series
-from hil.control.fhpp import S_ACK, S_FAULT
+from hil.acceptance.signals import motion_series
+from hil.control.fhpp import S_ACK
 from hil.report.html import json_floats
-from hil.report.channels import SPAN_RESOLUTION, actuators_in, channel, frozen_spans, is_held, mask_spans
+from hil.report.channels import SPAN_RESOLUTION, actuators_in, channel, fault_spans, frozen_spans, is_held, mask_spans
 from hil.stroke_window import STROKE_REF_MM, STROKE_WINDOW_MM
 
 #: points per series drawn over the whole recording (two per bin: a bin's min and max)
@@ -222,10 +222,7 @@ class _Charts:
                                             "fail-safe program: safe state or the way back (FW200 <> 0)")
 
     def fault_spans(self, k: int) -> list[list]:
-        scon = channel(self.rec, f"a{k}.scon")
-        if scon is None:
-            return []
-        return _spans(self.t, bit(np.nan_to_num(scon), S_FAULT), "fault", "FAULT (SCON bit 3)")
+        return [[round(a, 3), round(b, 3), "fault", "FAULT (SCON bit 3)"] for a, b in fault_spans(self.rec, k, self.t)]
 
     def error(self, k, t, actual, nominal, cmd, tolerance_mm) -> None:
         a = f"a{k}"

@@ -40,9 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from hil.acceptance.signals import bit
-from hil.control.fhpp import S_FAULT
-from hil.report.channels import SPAN_RESOLUTION, channel, frozen_spans, is_held, mask_spans
+from hil.report.channels import channel, fault_mask, fault_spans, frozen_spans, is_held
 from hil.report.html import json_floats, script_json
 from hil.stroke_window import STROKE_REF_MM
 
@@ -106,10 +104,9 @@ def view_data(recording, metadata: Mapping | None = None, time_channel: str = "t
     hold_mm: list[float | None] = []
     cmd_sources = set()
     fault = np.zeros(n, dtype=np.int64)
-    fault_spans: list[list] = []
+    fault_marks: list[list] = []
     frozen: list[list] = []
     starts = idx
-    pixel_s = (t[-1] - t[0]) / SPAN_RESOLUTION
     for j, k in enumerate(LEGS):
         a = channel(recording, f"a{k}.actual_mm")
         if a is None:
@@ -131,12 +128,10 @@ def view_data(recording, metadata: Mapping | None = None, time_channel: str = "t
                     break
             else:
                 commanded[:, j] = np.nan
-        scon = channel(recording, f"a{k}.scon")
-        if scon is not None:
-            f = bit(np.nan_to_num(scon), S_FAULT)
-            if f.any():
-                fault |= np.logical_or.reduceat(f, starts).astype(np.int64) << (k - 1)
-                fault_spans += [[k, round(a0, 3), round(b0, 3)] for a0, b0 in mask_spans(t, f, pixel_s)]
+        f = fault_mask(recording, k)
+        if f is not None and f.any():
+            fault |= np.logical_or.reduceat(f, starts).astype(np.int64) << (k - 1)
+            fault_marks += [[k, round(a0, 3), round(b0, 3)] for a0, b0 in fault_spans(recording, k, t)]
         frozen += [[k, round(a0, 3), round(b0, 3)] for a0, b0 in frozen_spans(meta, k)]
     # the actual pose: the platform body where it was recorded, else the actual strokes
     body = [channel(recording, f"body.{c}") for c in ("heave_mm", "roll_rad", "pitch_rad")]
@@ -175,7 +170,7 @@ def view_data(recording, metadata: Mapping | None = None, time_channel: str = "t
             else None,
         },
         "fault": fault.tolist(),
-        "fault_spans": fault_spans,
+        "fault_spans": fault_marks,
         "frozen_spans": frozen,
         "exaggeration": list(EXAGGERATION),
     }

@@ -16,14 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from hil.acceptance.measurement import TestResult
-from hil.acceptance.signals import bit
-from hil.control.fhpp import S_FAULT
 from hil.bench.recorder import Recorder
 from hil.report.chart_page import render_charts
 from hil.report.charts import chart_data, motion_for_plot
 from hil.report.html import render_html
 from hil.report.view3d import view3d_fragment
-from hil.report.channels import SPAN_RESOLUTION, actuators_in, channel, frozen_spans, is_held, mask_spans
+from hil.report.channels import actuators_in, channel, fault_spans, frozen_spans, is_held
 from hil.table_5_1 import BY_NAME as TABLE_5_1
 from hil.stroke_window import STROKE_REF_MM
 from plc_emulator.input_error import InputError
@@ -209,9 +207,7 @@ def _tracking_plot(out: Path, recording, t: np.ndarray, k: int, metadata: Mappin
     if is_held(recording, k, metadata):
         return (f"Actuator {k}: held, not driven by the program (no tracking to judge)",
                 plot_held(path, t, actual, k, max_points))
-    scon = channel(recording, f"a{k}.scon")
-    pixel_s = (t[-1] - t[0]) / SPAN_RESOLUTION
-    faults = mask_spans(t, bit(np.nan_to_num(scon), S_FAULT), pixel_s) if scon is not None else []
+    faults = fault_spans(recording, k, t)
     frozen = frozen_spans(metadata, k)
     p = plot_tracking(path, t, channel(recording, f"a{k}.nominal_mm"), actual, k, tolerance_mm, max_points,
                       commanded_mm=channel(recording, f"a{k}.stroke_cmd_mm"), fault_spans=faults,
