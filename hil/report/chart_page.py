@@ -79,7 +79,10 @@ const SHADE = {fault: "rgba(214,39,40,0.20)", frozen: "rgba(127,127,127,0.25)", 
                growth: "rgba(214,39,40,0.10)", unjudged: "rgba(0,0,0,0.05)", safe: "rgba(148,103,189,0.18)"};
 const plots = [];
 let T0 = Infinity, T1 = -Infinity, syncing = false, external = false;
-C.charts.forEach((c) => { if (c.t.length) { T0 = Math.min(T0, c.t[0]); T1 = Math.max(T1, c.t[c.t.length - 1]); } });
+const isTime = (c) => (c.x || "time") === "time";       // a frequency chart keeps its own axis
+C.charts.forEach((c) => {
+  if (isTime(c) && c.t.length) { T0 = Math.min(T0, c.t[0]); T1 = Math.max(T1, c.t[c.t.length - 1]); }
+});
 
 function rangeWith(lines) {
   return (u, min, max) => {
@@ -156,7 +159,20 @@ function onCursor(u) {
   if (left === null || left === undefined || left < 0) return;
   bus.publish(u.posToVal(left, "x"), "charts");
 }
+function makeSpectrum(c, el) {
+  const series = [{label: "f", value: (u, v) => (v === null || v === undefined ? "–" : v.toFixed(2) + " Hz")}];
+  c.series.forEach((s) => series.push({label: s.label, stroke: s.colour, width: 1.25, points: {show: false},
+                                       value: (u, v) => (v === null || v === undefined ? "–" : v.toExponential(2))}));
+  new uPlot({width: Math.max(el.clientWidth, 300), height: H, series: series,
+             scales: {x: {time: false}, y: {distr: 3}},
+             axes: [{label: "frequency [Hz]", size: 40, labelSize: 18},
+                    {label: c.y_label, size: 70, labelSize: 18,
+                     values: (u, ticks) => ticks.map((v) => (v === null ? "" : v.toExponential(0)))}],
+             hooks: {drawClear: [(u) => drawSpans(u, c)]}},
+            [c.t].concat(c.series.map((s) => s.values)), el);
+}
 function make(c, el) {
+  if (!isTime(c)) { makeSpectrum(c, el); return; }
   const series = [{label: "t", value: (u, v) => (v === null || v === undefined ? "–" : v.toFixed(3) + " s")}];
   c.series.forEach((s) => series.push({label: s.label, stroke: s.colour, width: 1.25, dash: s.dash,
                                        points: {show: false}, value: fmt(s)}));

@@ -20,7 +20,10 @@ Charts per actuator k with ``a{k}.actual_mm``:
   their Table 5-1 limits (the legend gives the values in m, m/s, m/s^2), taken as the measurement
   takes them (window, smoothing: ``result.metadata['motion']``); their peaks are
   ``plotted_peaks``;
-* ``a{k}-valve``: the valve spool position (``a{k}.spool``) where recorded.
+* ``a{k}-valve``: the valve spool position (``a{k}.spool``) where recorded;
+
+and ``spool-spectrum``, the one chart whose x axis is frequency (``"x": "frequency"``; not synced
+with the time charts): each driven spool's power spectral density over the lap, above 10 Hz shaded.
 
 On a three-legged platform with both rear legs driven: ``antiphase`` (the rear pair's antiphase
 error (e2 - e3) / 2 and its 1 s window peak-to-peak, unexplained windows and the growth the verdict
@@ -53,6 +56,8 @@ from hil.stroke_window import STROKE_REF_MM, STROKE_WINDOW_MM
 MAX_POINTS = 5000
 #: seed 6.2, Fig 6-14: the CMAX software end positions of every axis [mm]
 SOFT_END_MM = tuple(float(v) for v in STROKE_WINDOW_MM)
+#: the spool spectrum chart shows frequencies up to this [Hz]
+SPECTRAL_SPLIT_FMAX_HZ = 100.0
 #: a failure link shows this much either side of where it happens [s]
 LINK_HALF_SPAN_S = 4.0
 COLOURS = {"cmd": "#2ca02c", "nominal": "#ff7f0e", "actual": "#1f77b4", "raw": "#9467bd", "judged": "#d62728",
@@ -360,6 +365,40 @@ class _Charts:
         else:
             self.see(["rear.antiphase_unstable"], "antiphase", t, p2p)
 
+    def spool_spectra(self) -> None:
+        """One frequency chart: each driven axis's spool spectrum over the lap (Welch, as
+        hil.acceptance.valve_cost takes its share above 10 Hz), the part above 10 Hz shaded."""
+        from scipy.signal import welch
+        from hil.acceptance.valve_cost import SPECTRAL_SPLIT_HZ
+        if self.t.size < 64:
+            return
+        fs = 1.0 / float(np.median(np.diff(self.t)))
+        f, series = None, []
+        for j, k in enumerate(actuators_in(self.rec)):
+            spool = channel(self.rec, f"a{k}.spool")
+            if spool is None or is_held(self.rec, k, self.meta):
+                continue
+            x = spool[self.in_lap & np.isfinite(spool)]
+            if x.size < 64:
+                continue
+            f, pxx = welch(x - x.mean(), fs=fs, nperseg=min(4096, x.size))
+            series.append(_series(f"actuator {k}", list(COLOURS.values())[j % len(COLOURS)],
+                                  np.where(pxx > 0, pxx, np.nan), 10))
+        if not series:
+            return
+        top = f <= SPECTRAL_SPLIT_FMAX_HZ
+        for sr in series:
+            sr["values"] = sr["values"][top]
+        spans = [[SPECTRAL_SPLIT_HZ, float(f[top][-1]), "unexplained", f"above {SPECTRAL_SPLIT_HZ:g} Hz"]]
+        self.charts.append({"id": "spool-spectrum", "title": "Valve spools: spectrum", "x": "frequency",
+                            "caption": "Power spectral density of each driven axis's spool position over the lap "
+                            f"(Welch, mean removed; up to {SPECTRAL_SPLIT_FMAX_HZ:g} Hz): the share above "
+                            f"{SPECTRAL_SPLIT_HZ:g} Hz (shaded) is a{{k}}.spool_power_above_10hz.",
+                            "y_label": "PSD [1/Hz]", "t": json_floats(f[top], 3),
+                            "series": [{**{k: v for k, v in sr.items() if k not in ("values", "digits")},
+                                        "values": json_floats(sr["values"], 12)} for sr in series],
+                            "lines": [], "spans": spans})
+
     def extra(self, specs: Sequence[tuple], units: Mapping[str, str]) -> None:
         for i, spec in enumerate(specs):
             title, names = spec[0], spec[1]
@@ -393,6 +432,7 @@ def chart_data(recording, result=None, *, tolerance_mm: float = 1.0, smooth_s: f
     if platform_joints_m is None:
         from hil.report.view3d import SEED_GEOMETRY
         platform_joints_m = c.meta.get("platform_joints_m") or SEED_GEOMETRY["platform_joints_m"]
+    c.spool_spectra()
     c.platform(platform_joints_m)
     units = getattr(recording, "units", {}) or {}
     c.extra(extra, units)

@@ -228,7 +228,9 @@ def test_the_charts_zoom_pan_share_the_cursor_and_follow_a_failure_link(browser,
     o = Opened(browser, report_3dof)
     try:
         page = o.page
-        assert page.evaluate("window.hilCharts.ids()") == charts
+        # every time chart is drawn and synced; the spool spectrum (frequency axis) is drawn on its own
+        assert page.evaluate("window.hilCharts.ids()") == [c for c in charts if c != "spool-spectrum"]
+        assert "spool-spectrum" in charts and page.locator("#chart-spool-spectrum canvas").count() == 1
         t0, t1 = page.evaluate("window.hilCharts.full()")
         assert o.chart_range() == pytest.approx([t0, t1], abs=0.02)
         # a drag across a chart zooms every chart to the dragged time range

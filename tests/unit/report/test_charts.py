@@ -158,3 +158,15 @@ def test_the_judged_error_is_drawn_only_where_the_verdict_takes_it():
     peak = t[lap][np.argmax(cols["a1.actual_mm"][lap])]         # the in-lap peak, not the 150 mm before it
     assert link["t0"] == pytest.approx(max(peak - 4.0, 0.0), abs=0.01)
     assert link["t1"] == pytest.approx(min(peak + 4.0, t[-1]), abs=0.01)
+
+
+def test_the_spool_spectrum_chart_is_on_a_frequency_axis_with_the_10hz_split():
+    d = chart_data(_recording(), _result())
+    spec = next(c for c in d["charts"] if c["id"] == "spool-spectrum")
+    assert spec["x"] == "frequency" and [s["label"] for s in spec["series"]] == ["actuator 1", "actuator 2",
+                                                                                "actuator 3"]
+    f = np.array(spec["t"])
+    assert f[0] == 0.0 and f[-1] <= 100.0 and spec["spans"][0][0] == 10.0
+    # the spool is sin(5 t): 0.8 Hz, the spectrum's peak there
+    psd = np.array(spec["series"][0]["values"], dtype=float)
+    assert abs(f[np.nanargmax(psd)] - 5 / (2 * np.pi)) < 0.2
