@@ -65,7 +65,8 @@ def test_step_test_all_axes_runs_each_axis_with_its_own_report(repo, tmp_path):
         rep = json.loads((tmp_path / f"axis{k}" / "report.json").read_text())
         assert rep["name"].endswith(f"axis {k}") and f"a{k}.time_in_band_s" in {m["name"] for m in rep["measurements"]}
         # the other axes are judged too (issue 19 item 5), named by their own axis, and the body
-        partners = {m["name"].split(".")[0] for m in rep["measurements"] if not m["name"].startswith(f"a{k}.")}
+        partners = {m["name"].split(".")[0] for m in rep["measurements"]
+                    if not m["name"].startswith((f"a{k}.", "valve."))}     # valve.*: the driven axes' air
         assert partners == ({"body"} if k == 1 else {"body"} | {f"a{j}" for j in (1, 2, 3) if j != k}), partners
 
 
