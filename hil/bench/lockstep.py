@@ -8,6 +8,8 @@ axis is the program's OW130-style word. The same inputs and seed give the same r
 """
 from __future__ import annotations
 
+import time
+
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from itertools import chain
@@ -260,6 +262,7 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
     layout = layout or load_layout()
     loop, fallback = choose_loop(rig, loop, _Tape.ROW_FIELDS)
     engine = CompiledRig(rig) if loop == "compiled" else None
+    wall0 = time.perf_counter()
     with gc_paused():           # a run makes many small tuples and no cycles (hil.bench.gc_pause)
         startup_s = start_up(rig, startup_limit_s)
         run = _Lockstep(rig, list(frames), faults, layout, preroll, settle_s)
@@ -270,7 +273,9 @@ def run_lockstep(rig: VirtualRig, frames: Iterable, faults: RunFaults = RunFault
                                   lambda t: apply_rig_faults(rig, faults, run.events, t), progress)
         rec = _recording(run.tape, rig, lap_signals or {})
     meta = {"startup_s": startup_s, "lap_start_s": run.lap_start, "preroll_frames": len(run.pre),
-            "driven_axes": list(run.axes), "scan_s": rig.scan_s, "faults": faults.describe(), "loop": loop}
+            "driven_axes": list(run.axes), "scan_s": rig.scan_s, "faults": faults.describe(), "loop": loop,
+            # the run's own wall time (start-up, scans, recording): what a campaign's cells are measured against
+            "loop_wall_s": round(time.perf_counter() - wall0, 4)}
     if faults.stall_at_s is not None:   # lap clock [s] of the frames the stalled sender did not send
         meta["sender_gaps_s"] = [[faults.stall_at_s, faults.stall_at_s + faults.stall_ms / 1e3]]
     if fallback:
