@@ -150,7 +150,12 @@ def _lap_frames(run: BenchRun, first_row: int) -> int | None:
     rows = _frame_rows(run, first_row, m)
     cmd = np.column_stack([run.recording[f"a{k}.stroke_cmd_mm"][rows] for k in (1, 2, 3)])
     longest = len(ramp_mm((0.0,) * 3, (1000.0,) * 3))               # a ramp over a metre: longer than any
-    for n in range(max(1, m - longest), m + 1):
+    # a ramp's points come no further from the zero point, rounded or not: the split is at or after
+    # the start of the run's last stretch whose distance to it never grows (fewer ramps to try)
+    dist = np.abs(cmd - ZERO_POINT_MM)
+    grows = np.flatnonzero(np.any(np.diff(dist, axis=0) > 0, axis=1))   # dist[i + 1] > dist[i] somewhere
+    settled = int(grows[-1]) + 1 if grows.size else 0
+    for n in range(max(1, m - longest, settled), m + 1):
         pts = np.rint(ramp_mm(cmd[n - 1], (ZERO_POINT_MM,) * 3))
         if len(pts) == m - n and np.array_equal(pts, cmd[n:]):
             return n
