@@ -81,7 +81,7 @@ def run_lap(lap: str, cueing: str | None, platform: str, rig_yaml, program=None,
         safe_state_measurements(result, run, faults, rig.cfg.axes[0]["supply_min"] / 1e5)
     if platform == "3dof":
         roll_measurements(result, run, rig.platform.platform_joints_m)
-    valve_cost_measurements(result, run, params)
+    valve_cost_measurements(result, run, params, supply_changed=faults.supply_drop_at_s is not None)
     if platform == "3dof" and "rear.antiphase_unstable" in {m.name for m in result.measurements}:
         if result["rear.antiphase_unstable"].value:
             v = {m.name[5:]: m.value for m in result.measurements if m.name.startswith("rear.")}

@@ -292,5 +292,5 @@ def run_step(axis: int | tuple[int, ...] = 1, s_from: int = 10, s_to: int = 70, 
             for m in r.measurements:
                 res.add(m)
     every_axis_measurements(res, run, rig, axes, s_from, s_to, t_step, roll_limit_deg)
-    valve_cost_measurements(res, run, params)
+    valve_cost_measurements(res, run, params, supply_changed=faults.supply_drop_at_s is not None)
     return run, res

@@ -8,11 +8,12 @@ as they were before the run:
 * ``a{k}.overlap_crossings_per_s``: passages from one side of the valve's overlap (deadband
   ``P_DB``, where the spool is closed) to the other;
 * ``a{k}.spool_travel_strokes_per_s``: the spool's path length in full strokes (-1 to +1) per second;
-* ``a{k}.spool_power_above_10hz``: the share of the spool signal's power (Welch spectrum, mean
-  removed) above ``SPECTRAL_SPLIT_HZ``;
+* ``a{k}.spool_power_above_10hz``: the share of the spool signal's power (:func:`spectrum`) above
+  ``SPECTRAL_SPLIT_HZ``;
 * ``a{k}.supply_air_nl_min``: the air drawn from the supply port (ISO 6358 flow of the valve model,
   hil.plant.valve.supply_flow, from the recorded spool and chamber pressures), as normal litres per
   minute at ISO 8778 reference conditions; ``valve.supply_air_nl_min`` the sum over the driven axes;
+  not taken on a run whose supply pressure a fault changed (the supply is not recorded);
 * ``a{k}.force_ripple_above_8hz_n``: RMS of the cylinder's pneumatic force (p1 A1 - p2 A2 - patm
   (A1 - A2), from the recorded pressures) above ``RIPPLE_HZ`` (4th-order Butterworth high-pass,
   forward and back);
@@ -92,14 +93,31 @@ def travel_strokes(x: np.ndarray) -> float:
     return float(np.sum(np.abs(np.diff(x)))) / 2.0 if x.size > 1 else 0.0
 
 
-def power_above(x: np.ndarray, fs: float, split_hz: float = SPECTRAL_SPLIT_HZ) -> float:
-    """Share of the power of ``x`` (mean removed; Welch) above ``split_hz``; NaN for a constant signal."""
+#: Welch segments of about 2 s at the 2 ms scan: many averaged over a lap
+SEGMENT = 1024
+
+
+def spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """(f, PSD) of ``x`` (mean removed; Welch, Hann segments of ``SEGMENT`` samples half overlapping),
+    the signal zero-padded to a whole number of segments so its end is looked at as its middle is;
+    None for fewer than 16 samples."""
     from scipy.signal import welch
     x = np.asarray(x, dtype=np.float64)
     x = x[np.isfinite(x)]
     if x.size < 16:
+        return None
+    n = min(SEGMENT, x.size)
+    step = n // 2
+    pad = (-(x.size - n)) % step if x.size > n else 0
+    return welch(np.r_[x - x.mean(), np.zeros(pad)], fs=fs, nperseg=n)
+
+
+def power_above(x: np.ndarray, fs: float, split_hz: float = SPECTRAL_SPLIT_HZ) -> float:
+    """Share of the power of ``x`` (:func:`spectrum`) above ``split_hz``; NaN for a constant signal."""
+    spec = spectrum(x, fs)
+    if spec is None:
         return math.nan
-    f, pxx = welch(x - x.mean(), fs=fs, nperseg=min(4096, x.size))
+    f, pxx = spec
     total = float(np.sum(pxx))
     return float(np.sum(pxx[f > split_hz]) / total) if total > 0 else math.nan
 
@@ -114,9 +132,10 @@ def rms_above(x: np.ndarray, fs: float, cut_hz: float = RIPPLE_HZ) -> float:
     return float(np.sqrt(np.mean(sosfiltfilt(sos, x) ** 2)))
 
 
-def valve_cost_measurements(result, run, params: np.ndarray) -> None:
+def valve_cost_measurements(result, run, params: np.ndarray, supply_changed: bool = False) -> None:
     """Add this module's measurements (module doc) for the run's driven axes; ``params`` are the
-    rig's parameter rows (``VirtualRig.P``) as they were before the run (a fault may change them)."""
+    rig's parameter rows (``VirtualRig.P``) as they were before the run; ``supply_changed``: a fault
+    changed the supply pressure during the run, so the air drawn is not estimated."""
     rec = run.recording
     t = rec.t
     sel = t >= run.lap_start_s
@@ -142,16 +161,19 @@ def valve_cost_measurements(result, run, params: np.ndarray) -> None:
             source=SRC, description="the spool's path in full strokes (-1 to +1) per second")
         res(f"{a}.spool_power_above_10hz", power_above(spool, fs), "1", informational=True, source=SRC,
             description=f"share of the spool signal's power above {SPECTRAL_SPLIT_HZ:g} Hz (Welch)")
-        flow = supply_flow_series(spool, p1, p2, p[L.P_PS], p[L.P_C], p[L.P_B], p[L.P_LAM], p[L.P_DB], p[L.P_T])
-        air = float(np.mean(flow)) / RHO0_KG_M3 * 1000.0 * 60.0
-        total_air += air
-        res(f"{a}.supply_air_nl_min", air, "Nl/min", informational=True, source=SRC,
-            description="mean air drawn from the supply (ISO 6358 valve model, ISO 8778 normal litres)")
+        if not supply_changed:
+            flow = supply_flow_series(spool, p1, p2, p[L.P_PS], p[L.P_C], p[L.P_B], p[L.P_LAM], p[L.P_DB],
+                                      p[L.P_T])
+            air = float(np.mean(flow)) / RHO0_KG_M3 * 1000.0 * 60.0
+            total_air += air
+            res(f"{a}.supply_air_nl_min", air, "Nl/min", informational=True, source=SRC,
+                description="mean air drawn from the supply (ISO 6358 valve model, ISO 8778 normal litres)")
         force = p1 * p[L.P_A1] - p2 * p[L.P_A2] - patm * (p[L.P_A1] - p[L.P_A2])
         res(f"{a}.force_ripple_above_8hz_n", rms_above(force, fs), "N", informational=True, source=SRC,
             description=f"RMS of the pneumatic force above {RIPPLE_HZ:g} Hz")
-    result.measure("valve.supply_air_nl_min", total_air, "Nl/min", informational=True, source=SRC,
-                   description="air drawn from the supply by the driven axes together")
+    if not supply_changed:
+        result.measure("valve.supply_air_nl_min", total_air, "Nl/min", informational=True, source=SRC,
+                       description="air drawn from the supply by the driven axes together")
     if all(f"body.{c}" in rec for c in ("heave_mm", "roll_rad", "pitch_rad")):
         heave = np.asarray(rec["body.heave_mm"], dtype=np.float64)[sel] * 1e-3
         roll = np.asarray(rec["body.roll_rad"], dtype=np.float64)[sel]

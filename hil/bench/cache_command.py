@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 
 #: what `hil cache build` runs, each as its own `hil` process (numba compiles a function when a process
 #: first calls it with its types; a process that only loads the generated loop calls others than the
@@ -38,7 +39,10 @@ def build(stream=sys.stdout) -> float:
             t0 = time.perf_counter()
             r = subprocess.run([sys.executable, "-m", "hil.cli", *argv, "--plots", "none", "--report",
                                 f"{tmp}/{i}"], capture_output=True, text=True, timeout=BUILD_TIMEOUT_S)
-            if r.returncode not in (0, 1):       # 1 is a FAIL verdict: the loop ran
+            # 1 is a FAIL verdict (the loop ran, its report written); a crash exits 1 too, with a traceback
+            ran = r.returncode == 0 or (r.returncode == 1 and Path(tmp, str(i), "report.json").is_file()
+                                        and "Traceback" not in r.stderr)
+            if not ran:
                 last = (r.stderr.strip().splitlines() or ["no message"])[-1]
                 raise OSError(f"hil {' '.join(argv)} exited {r.returncode}: {last}")
             what = "compiled" if "hil: compiled in" in r.stderr else "loaded"

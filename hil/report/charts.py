@@ -366,10 +366,9 @@ class _Charts:
             self.see(["rear.antiphase_unstable"], "antiphase", t, p2p)
 
     def spool_spectra(self) -> None:
-        """One frequency chart: each driven axis's spool spectrum over the lap (Welch, as
-        hil.acceptance.valve_cost takes its share above 10 Hz), the part above 10 Hz shaded."""
-        from scipy.signal import welch
-        from hil.acceptance.valve_cost import SPECTRAL_SPLIT_HZ
+        """One frequency chart: each driven axis's spool spectrum over the lap (hil.acceptance.valve_cost's
+        ``spectrum``, whose share above 10 Hz is judged), the part above 10 Hz shaded."""
+        from hil.acceptance.valve_cost import SPECTRAL_SPLIT_HZ, spectrum
         if self.t.size < 64:
             return
         fs = 1.0 / float(np.median(np.diff(self.t)))
@@ -381,7 +380,10 @@ class _Charts:
             x = spool[self.in_lap & np.isfinite(spool)]
             if x.size < 64:
                 continue
-            f, pxx = welch(x - x.mean(), fs=fs, nperseg=min(4096, x.size))
+            spec = spectrum(x, fs)
+            if spec is None:
+                continue
+            f, pxx = spec
             series.append(_series(f"actuator {k}", list(COLOURS.values())[j % len(COLOURS)],
                                   np.where(pxx > 0, pxx, np.nan), 10))
         if not series:

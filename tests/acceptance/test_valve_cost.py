@@ -35,3 +35,12 @@ def test_the_platform_controller_moves_its_rear_spools_more_than_the_cmax_law(bo
     for k in (2, 3):
         assert plat[f"a{k}.spool_travel_strokes_per_s"].value > 2 * cmax[f"a{k}.spool_travel_strokes_per_s"].value
         assert plat[f"a{k}.spool_power_above_10hz"].value > cmax[f"a{k}.spool_power_above_10hz"].value
+
+
+def test_a_supply_fault_leaves_the_air_unestimated_and_the_rest_measured():
+    from hil.bench.lockstep import RunFaults
+    _, result = run_lap("synthetic", None, "2dof", DEFAULT_RIG, faults=RunFaults(supply_drop_at_s=2.0), duration_s=6.0,
+                        progress=False)
+    names = {m.name for m in result.measurements}
+    assert "a1.spool_travel_strokes_per_s" in names
+    assert "a1.supply_air_nl_min" not in names and "valve.supply_air_nl_min" not in names

@@ -53,3 +53,11 @@ def test_supply_flow_is_the_valve_models_flow_from_the_supply_port():
     sp = np.array([0.6, -0.6, 0.0])
     assert np.array_equal(supply_flow_series(sp, np.full(3, 2e5), np.full(3, 3e5), *args),
                           [m1, m2, 0.0])
+
+
+def test_the_spectrum_looks_at_the_end_of_the_signal_as_at_its_middle():
+    t = np.arange(0.0, 10.0, 1.0 / FS)                     # 5000 samples: not a whole number of segments
+    x = np.where(t > 8.2, np.sin(2 * np.pi * 40.0 * t), 0.0)
+    assert power_above(x, FS) > 0.9
+    y = np.where((t > 4.0) & (t < 5.8), np.sin(2 * np.pi * 40.0 * t), 0.0)
+    assert power_above(y, FS) > 0.9

@@ -169,4 +169,4 @@ def test_the_spool_spectrum_chart_is_on_a_frequency_axis_with_the_10hz_split():
     assert f[0] == 0.0 and f[-1] <= 100.0 and spec["spans"][0][0] == 10.0
     # the spool is sin(5 t): 0.8 Hz, the spectrum's peak there
     psd = np.array(spec["series"][0]["values"], dtype=float)
-    assert abs(f[np.nanargmax(psd)] - 5 / (2 * np.pi)) < 0.2
+    assert abs(f[np.nanargmax(psd)] - 5 / (2 * np.pi)) <= f[1]          # within one bin
