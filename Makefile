@@ -47,7 +47,7 @@ browser-test: install
 	    echo "browser-test: no $(CHROMIUM), and no root apt-get to install it: the browser tests skip"; \
 	  fi; \
 	fi
-	@$(PY) -c "import playwright.sync_api" 2>/dev/null || $(PY) -m pip install --quiet -e '.[browser]' \
+	@$(PY) -c "import playwright.sync_api" 2>/dev/null || PYTHONWARNINGS=ignore $(PY) -m pip install --quiet -e '.[browser]' \
 	  || echo "browser-test: pip could not install Playwright: the browser tests skip"
 	HIL_CHROMIUM=$(CHROMIUM) $(PYTEST) -q -m browser tests/browser
 
