@@ -109,6 +109,12 @@ def _vertex(y: np.ndarray, k: int) -> float:
     return float(np.clip(0.5 * (y[k - 1] - y[k + 1]) / den, -0.5, 0.5))
 
 
+def delayed_by(t: np.ndarray, x: np.ndarray, lag_s: float) -> np.ndarray:
+    """``x`` on the time base ``t`` [s] delayed by ``lag_s`` (x(t - lag), linearly interpolated; NaN
+    before the record): the commanded signal an actual is compared with once the lag is removed."""
+    return np.interp(t - lag_s, t, x, left=np.nan)
+
+
 def _delay(c: np.ndarray, shift: float) -> np.ndarray:
     """c delayed by ``shift`` samples (>= 0), linearly interpolated; NaN where it would precede c[0]."""
     k0 = int(math.floor(shift))

@@ -23,7 +23,7 @@ from hil.progress import ProgressBar
 from hil.rig.virtual_rig import VirtualRig
 from hil.acceptance.faults import fault_findings
 from hil.acceptance.freeze import frozen_in_run, live_mask
-from hil.acceptance.lagged_tracking import lagged_tracking
+from hil.acceptance.lagged_tracking import delayed_by, lagged_tracking
 from hil.acceptance.lap import CMD_MAX_LAG_S, TrackingLimits, lap_measurements, passing_frames
 from hil.acceptance.safe_state import reports_safe_state, safe_state_measurements
 
@@ -109,7 +109,7 @@ def roll_measurements(result, run, platform_joints_m) -> None:
     act = rec["a2.actual_mm"] - rec["a3.actual_mm"]
     span_mm = 1e3 * float(platform_joints_m[1][1] - platform_joints_m[2][1])
     lt = lagged_tracking(t, cmd, act, CMD_MAX_LAG_S, sel)
-    delayed = np.interp(t - lt.lag_s, t, cmd, left=np.nan)
+    delayed = delayed_by(t, cmd, lt.lag_s)
     ok = sel & np.isfinite(delayed)
     c, a = delayed[ok], act[ok]
     gain = float(np.dot(a, c) / np.dot(c, c)) if np.dot(c, c) > 0 else float("nan")

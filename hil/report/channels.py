@@ -82,9 +82,11 @@ def fault_mask(recording: Recorder | Mapping[str, np.ndarray], k: int) -> np.nda
     return None if scon is None else bit(np.nan_to_num(scon), S_FAULT)
 
 
-def fault_spans(recording: Recorder | Mapping[str, np.ndarray], k: int, t: np.ndarray) -> list[tuple[float, float]]:
-    """(start, end) [s] of axis k's FAULT intervals on ``t``, merged closer than a pixel (SPAN_RESOLUTION)."""
-    f = fault_mask(recording, k)
+def fault_spans(recording: Recorder | Mapping[str, np.ndarray], k: int, t: np.ndarray,
+                mask: np.ndarray | None = None) -> list[tuple[float, float]]:
+    """(start, end) [s] of axis k's FAULT intervals on ``t``, merged closer than a pixel (SPAN_RESOLUTION);
+    ``mask``: its :func:`fault_mask` where the caller has it already."""
+    f = fault_mask(recording, k) if mask is None else mask
     if f is None or not f.any():
         return []
     return mask_spans(t, f, (t[-1] - t[0]) / SPAN_RESOLUTION)

@@ -46,6 +46,7 @@ import numpy as np
 
 from hil import table_5_1
 from hil.acceptance.antiphase import antiphase
+from hil.acceptance.lagged_tracking import delayed_by
 from hil.acceptance.signals import motion_series
 from hil.control.fhpp import S_ACK
 from hil.report.html import json_floats
@@ -138,11 +139,21 @@ class _Charts:
         if safe is not None:
             m &= safe == 0
         return m
-    def value(self, name: str) -> float | None:
-        if self.result is None:
+
+    def _measurement(self, name: str):
+        """The result's measurement called ``name`` (TestResult's own lookup), or None."""
+        try:
+            return self.result[name] if self.result is not None else None
+        except KeyError:
             return None
-        m = next((m for m in self.result.measurements if m.name == name), None)
+
+    def value(self, name: str) -> float | None:
+        m = self._measurement(name)
         return float(m.value) if m is not None and m.value is not None and math.isfinite(m.value) else None
+
+    def limit(self, name: str) -> float | None:
+        m = self._measurement(name)
+        return float(m.high) if m is not None and m.high is not None else None
 
     def add(self, cid: str, title: str, caption: str, y_label: str, t: np.ndarray, series: list[dict],
             lines: Sequence[dict] = (), spans: Sequence[list] = ()) -> None:
@@ -236,7 +247,7 @@ class _Charts:
         judged, live = None, self.judged(k)
         if cmd is not None:
             if lag is not None:
-                delayed = np.interp(t - lag, t, cmd, left=np.nan)
+                delayed = delayed_by(t, cmd, lag)
                 judged = np.where(live, actual - delayed, np.nan)
                 series.append(_series(f"actual - commanded, {lag:.3f} s lag removed (judged)", COLOURS["judged"],
                                       judged, 3))
@@ -309,7 +320,7 @@ class _Charts:
         err = None
         if roll_series[0]["label"] == "commanded" and lag is not None:
             live = self.judged(2, ack=False) & self.judged(3, ack=False)
-            err = np.where(live, act_roll - np.interp(t - lag, t, roll_series[0]["values"], left=np.nan), np.nan)
+            err = np.where(live, act_roll - delayed_by(t, roll_series[0]["values"], lag), np.nan)
             roll_series.append(_series(f"actual - commanded, {lag:.3f} s lag removed (judged)", COLOURS["judged"],
                                        err, 3))
         for name, body in (("roll", "body.roll_rad"), ("pitch", "body.pitch_rad")):
@@ -326,10 +337,6 @@ class _Charts:
         self.see(["roll.error_rms_deg", "roll.gain", "roll.cmd_lag_s"], "roll", t, err)
         self.add("pitch", "Platform pitch", "Pitch from the strokes (their small-angle pose over the platform "
                  "joints): commanded, actual and the platform body's.", "pitch [deg]", t, pitch_series)
-
-    def limit(self, name: str) -> float | None:
-        m = next((m for m in self.result.measurements if m.name == name), None) if self.result else None
-        return float(m.high) if m is not None and m.high is not None else None
 
     def rear_pair(self) -> None:
         """As hil.acceptance.lap ``_rear_pair``: over the lap, the errors NaN where a rear axis is not live."""

@@ -131,7 +131,7 @@ def view_data(recording, metadata: Mapping | None = None, time_channel: str = "t
         f = fault_mask(recording, k)
         if f is not None and f.any():
             fault |= np.logical_or.reduceat(f, starts).astype(np.int64) << (k - 1)
-            fault_marks += [[k, round(a0, 3), round(b0, 3)] for a0, b0 in fault_spans(recording, k, t)]
+            fault_marks += [[k, round(a0, 3), round(b0, 3)] for a0, b0 in fault_spans(recording, k, t, f)]
         frozen += [[k, round(a0, 3), round(b0, 3)] for a0, b0 in frozen_spans(meta, k)]
     # the actual pose: the platform body where it was recorded, else the actual strokes
     body = [channel(recording, f"body.{c}") for c in ("heave_mm", "roll_rad", "pitch_rad")]
