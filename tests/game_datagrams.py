@@ -22,6 +22,11 @@ G = 9.80665
 F1_LAYOUT = {2018: (21, 3, 12, 20, 20, 120), 2019: (23, 5, 14, 22, 20, 120), 2020: (24, 5, 14, 22, 22, 120),
              2021: (24, 5, 14, 22, 22, 120), 2022: (24, 5, 14, 22, 22, 120), 2023: (29, 6, 15, 27, 22, 0),
              2024: (29, 6, 15, 27, 22, 0)}
+#: F1 lap data (Part 2, 2.3): year -> bytes per car, currentLapTime (offset, code, unit s), lapDistance
+#: offset, trailing bytes after the car array
+F1_LAP = {2018: (41, 4, "f", 1.0, 20, 0), 2019: (41, 4, "f", 1.0, 20, 0), 2020: (53, 4, "f", 1.0, 32, 0),
+          2021: (43, 4, "I", 1e-3, 12, 0), 2022: (43, 4, "I", 1e-3, 12, 2), 2023: (50, 4, "I", 1e-3, 18, 2),
+          2024: (57, 4, "I", 1e-3, 20, 2)}
 
 
 def motion(kind: str, seconds: float = 4.0):
@@ -64,10 +69,13 @@ def _world_y_up(speed, psi, theta, phi):
     return fwd, right, vel, pos
 
 
-def f1_packets(kinds, fmt: int = 2022, player: int = 3) -> list[tuple[float, bytes]]:
+def f1_packets(kinds, fmt: int = 2022, player: int = 3, lap_data: bool = False) -> list[tuple[float, bytes]]:
+    """F1 motion packets of the manoeuvres; with ``lap_data``, each followed by its frame's lap data
+    packet (lap time 30 s + t, lap distance 500 m + the distance driven, as the Codemasters builder)."""
     t, speed, psi, theta, phi = drive(kinds)
     fwd, right, vel, pos = _world_y_up(speed, psi, theta, phi)
     head, pid_at, time_at, player_at, cars, tail = F1_LAYOUT[fmt]
+    car, time_off, code, unit, dist_off, trail = F1_LAP[fmt]
     out = []
     for k in range(t.size):
         buf = bytearray(head + 60 * cars + tail)
@@ -78,7 +86,19 @@ def f1_packets(kinds, fmt: int = 2022, player: int = 3) -> list[tuple[float, byt
         struct.pack_into("<3f3f3h3h", buf, head + 60 * player, *pos[k], *vel[k],
                          *np.rint(fwd[k] * 32767).astype(int), *np.rint(right[k] * 32767).astype(int))
         out.append((t[k], bytes(buf)))
+        if lap_data:
+            lap = bytearray(buf[:head]) + bytearray(car * cars + trail)
+            lap[pid_at] = 2
+            value = (30.0 + t[k]) / unit
+            struct.pack_into("<" + code, lap, head + car * player + time_off, value if code == "f" else round(value))
+            struct.pack_into("<f", lap, head + car * player + dist_off, 500.0 + np.sum(speed[:k]) / RATE_HZ)
+            out.append((t[k], bytes(lap)))
     return out
+
+
+def f1_laps(kinds) -> list[tuple[float, bytes]]:
+    """F1 2022 motion and lap data packets."""
+    return f1_packets(kinds, lap_data=True)
 
 
 def codemasters_packets(kinds) -> list[tuple[float, bytes]]:
@@ -165,7 +185,7 @@ def forza_packets(kinds, size: int = 324) -> list[tuple[float, bytes]]:
     return out
 
 
-BUILDERS = {"codemasters": codemasters_packets, "f1": f1_packets, "beamng": beamng_packets, "ac": ac_packets,
+BUILDERS = {"codemasters": codemasters_packets, "f1": f1_laps, "beamng": beamng_packets, "ac": ac_packets,
             "forza": forza_packets}
 
 

@@ -56,29 +56,29 @@ def read_game_capture(path, game: str | None = None) -> Stream:
 
 
 def _f1_packets(path) -> Stream:
-    """A file of F1 motion packets back to back, each's size from its header's packetFormat."""
+    """A file of F1 motion and lap data packets back to back, each's size from its header."""
     path = Path(path)
     try:
         size = path.stat().st_size
-        if size > MAX_SAMPLES * max(f[5] for f in f1_udp.FORMATS.values()):
-            raise TelemetryError(path, f"size {size} bytes is more than {MAX_SAMPLES} packets")
+        if size > 2 * MAX_SAMPLES * max(f[5] for f in f1_udp.FORMATS.values()):
+            raise TelemetryError(path, f"size {size} bytes is more than {MAX_SAMPLES} packets of motion and lap data")
         buf = path.read_bytes()
     except OSError as exc:
         raise TelemetryError(path, f"cannot read: {exc.strerror}") from None
     out, at = [], 0
+    only = "a file back to back holds motion and lap data packets only"
     while at < len(buf):
         where = f"packet {len(out) + 1} (byte {at})"
         try:
-            fmt = f1_udp.header(buf[at:at + 64])
+            size = f1_udp.packet_bytes(buf[at:at + 64])
         except ValueError as exc:
-            raise TelemetryError(path, f"{where}: {exc} (a file back to back holds motion packets only)") from None
-        if not f1_udp.is_motion(buf[at:at + 64]):
-            raise TelemetryError(path, f"{where}: not a motion packet (a file back to back holds motion packets "
-                                 "only; record other packets with hil capture)")
-        size = f1_udp.FORMATS[fmt][5]
+            raise TelemetryError(path, f"{where}: {exc} ({only})") from None
+        if size is None:
+            raise TelemetryError(path, f"{where}: not a motion or lap data packet ({only}; record other packets "
+                                 "with hil capture)")
         if at + size > len(buf):
-            raise TelemetryError(path, f"{where}: truncated, {len(buf) - at} of the {size} bytes of an F1 {fmt} "
-                                 "motion packet")
+            raise TelemetryError(path, f"{where}: truncated, {len(buf) - at} of the {size} bytes of an F1 "
+                                 f"{f1_udp.header(buf[at:at + 64])} packet of its id")
         out.append((0.0, buf[at:at + size]))   # the packets carry the game's session time
         at += size
     return f1_udp.decode(out, str(path))
@@ -125,11 +125,11 @@ def receive_game(game: str, port: int | None, seconds: float, what: str, stats: 
 
 
 def looks_like_f1(path) -> bool:
-    """Does the file start with an F1 motion packet header (its packetFormat, and a motion packet id)?"""
+    """Does the file start with an F1 motion or lap data packet header (its packetFormat and id)?"""
     try:
         with open(path, "rb") as fh:
-            return f1_udp.is_motion(fh.read(64))
-    except OSError:
+            return f1_udp.packet_bytes(fh.read(64)) is not None
+    except (OSError, ValueError):
         return False
 
 

@@ -97,9 +97,9 @@ def test_hil_cue_reads_f1_live_over_loopback_with_game(repo, tmp_path):
                            cwd=repo, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert "listening for f1 telemetry" in cue.stderr.readline()       # said once the socket is bound
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
-        for _, data in drive("f1")[:480]:   # the first 8 s of the drive, sent in about 1 s
+        for _, data in drive("f1")[:960]:   # the first 8 s of the drive (motion and lap data), in about 1 s
             tx.sendto(data, ("127.0.0.1", port))
-            time.sleep(0.002)
+            time.sleep(0.001)
     stdout, stderr = cue.communicate(timeout=60)
     assert cue.returncode == 0, stderr
     rows = out.read_text().splitlines()

@@ -80,7 +80,7 @@ def test_every_reader_gives_the_same_sign_of_lateral_force_and_roll_command_in_a
 
 
 #: what each reader's packets say of the car's progress: (lap time, lap distance) sent?
-TRAVEL_SENT = {"codemasters": (True, True), "f1": (False, False), "beamng": (False, False), "ac": (True, False),
+TRAVEL_SENT = {"codemasters": (True, True), "f1": (True, True), "beamng": (False, False), "ac": (True, False),
                "forza": (True, False)}
 
 
@@ -108,10 +108,49 @@ def test_f1_every_year_reads_the_players_car_and_skips_other_packets():
     for fmt in f1_udp.FORMATS:
         recs = f1_packets("left", fmt, player=5)
         other = bytearray(recs[0][1])
-        other[f1_udp.FORMATS[fmt][1]] = 2                                   # a lap data packet
+        other[f1_udp.FORMATS[fmt][1]] = 6                                   # a car telemetry packet
         s = games.decode("f1", [*recs[:10], (0.0, bytes(other[:500])), *recs[10:]], "f1")
         assert s.counts["other_packets"] == 1 and s.counts["rejected"] == 0
         np.testing.assert_allclose(s.f_mps2, base.f_mps2, atol=1e-3)
+
+
+def _lap_data(recs):
+    return [r for r in recs if r[1][f1_udp.FORMATS[f1_udp.header(r[1])][1]] == 2]
+
+
+def test_f1_every_year_reads_the_players_lap_time_and_distance_from_its_lap_data():
+    for fmt in f1_udp.FORMATS:
+        recs = f1_packets("accelerate", fmt, player=5, lap_data=True)
+        assert len(_lap_data(recs)) == len(recs) // 2 and len(_lap_data(recs)[0][1]) == f1_udp.LAPS[fmt][0]
+        s = games.decode("f1", recs, "f1")
+        assert s.counts["lap_data"] == len(recs) // 2 and s.counts["rejected"] == 0
+        m = _mid(s)
+        np.testing.assert_allclose(s.travel[m, 1], 30.0 + s.t_s[m], atol=0.02)
+        np.testing.assert_allclose(s.travel[m, 2], 500.0 + 10.0 * s.t_s[m] + s.t_s[m] ** 2, atol=0.5)
+
+
+def test_f1_lap_data_before_its_motion_packet_or_missing_for_a_while_is_read_by_its_session_time():
+    recs = f1_packets("accelerate", lap_data=True)
+    pairs = [recs[k:k + 2] for k in range(0, len(recs), 2)]
+    swapped = [r for motion, lap in pairs for r in (lap, motion)]             # lap data first, same frame
+    same = games.decode("f1", recs, "f1")
+    np.testing.assert_array_equal(games.decode("f1", swapped, "f1").travel, same.travel)
+    sparse = [r for k, (motion, lap) in enumerate(pairs) for r in ((motion, lap) if k % 6 == 0 else (motion,))]
+    held = games.decode("f1", sparse, "f1")                                  # lap data at 10 Hz: held between
+    assert held.counts["lap_data"] == len(pairs[::6])
+    lag = (same.travel[:, 1] - held.travel[:, 1])[_mid(held)]               # held: behind by up to 0.1 s
+    assert lag.min() > -1e-6 and 0.05 < lag.max() < 0.1 + 0.02
+
+
+def test_a_broken_f1_lap_data_packet_is_rejected_and_counted():
+    recs = f1_packets("accelerate", 2023, lap_data=True)
+    lap = bytearray(recs[41][1])
+    beyond = bytearray(lap)
+    beyond[f1_udp.FORMATS[2023][3]] = 22
+    s = games.decode("f1", recs[:40] + [(0.0, bytes(lap[:-1])), (0.0, bytes(beyond))] + recs[40:], "f1")
+    assert s.counts["rejected"] == 2 and s.counts["lap_data"] == len(recs) // 2
+    with pytest.raises(TelemetryError, match="no F1 motion packet .first rejected: datagram 1: a 1130-byte lap data"):
+        games.decode("f1", [(0.0, bytes(lap[:-1]))], "f1")
 
 
 def test_bad_traffic_is_counted_not_read():
@@ -310,6 +349,13 @@ def test_game_files_and_captures_refuse_what_they_cannot_read(tmp_path):
     raw = tmp_path / "f1.bin"
     raw.write_bytes(b"".join(d for _, d in f1_packets("left")))
     assert len(load_lap(raw, game="f1")) > 100
+    recs = f1_packets("left", lap_data=True)
+    raw.write_bytes(b"".join(d for _, d in recs[1:]))                       # lap data first
+    from_file = load_lap(raw, game="f1")
+    np.testing.assert_array_equal(from_file.travel[5:], games.decode("f1", recs[1:], "f1").travel[5:])
+    assert np.isfinite(from_file.travel[5:, 1:]).all()
+    with pytest.raises(TelemetryError, match="an F1 2018..2024 packet, not Codemasters extradata: give --game f1"):
+        load_lap(raw)
     (tmp_path / "b.bin").write_bytes(b"".join(d for _, d in beamng_packets("left")))
     with pytest.raises(TelemetryError, match="no time stamp"):
         load_lap(tmp_path / "b.bin", game="beamng")
@@ -327,10 +373,10 @@ def test_game_files_and_captures_refuse_what_they_cannot_read(tmp_path):
 
 def test_a_file_of_f1_packets_names_the_packet_that_is_not_one(tmp_path):
     recs = [d for _, d in f1_packets("left", 2023)]
-    lap_data = bytearray(recs[2])
-    lap_data[f1_udp.FORMATS[2023][1]] = 2
+    telemetry = bytearray(recs[2])
+    telemetry[f1_udp.FORMATS[2023][1]] = 6
     path = tmp_path / "f1.bin"
-    for data, words in ((recs[0] + recs[1] + bytes(lap_data), "packet 3 \\(byte 2698\\): not a motion packet"),
+    for data, words in ((recs[0] + recs[1] + bytes(telemetry), "packet 3 \\(byte 2698\\): not a motion or lap data"),
                         (recs[0] + recs[1][:-1], "packet 2 \\(byte 1349\\): truncated, 1348 of the 1349 bytes"),
                         (recs[0] + b"\x07\xd0" + recs[1][2:], "packet 2 \\(byte 1349\\): packetFormat 53255")):
         path.write_bytes(data)
