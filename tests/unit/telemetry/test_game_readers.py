@@ -310,8 +310,8 @@ def _send(port: int, records, gap_s: float = 0.002):
 
 
 def _same(a, b):
-    for x, y in ((a.t_s, b.t_s), (a.f_mps2, b.f_mps2), (a.angles_rad, b.angles_rad)):
-        assert np.array_equal(x, y)
+    for x, y in ((a.t_s, b.t_s), (a.f_mps2, b.f_mps2), (a.angles_rad, b.angles_rad), (a.travel, b.travel)):
+        assert np.array_equal(x, y, equal_nan=True)
 
 
 def test_a_capture_replays_the_stream_of_the_datagrams_as_they_arrived_on_loopback(tmp_path):
@@ -331,7 +331,7 @@ def test_a_capture_replays_the_stream_of_the_datagrams_as_they_arrived_on_loopba
 
 def test_the_live_f1_read_is_the_stream_of_its_capture(tmp_path):
     """Through load_lap('udp:PORT:SECONDS', game='f1'): the same datagrams, the same Stream as their capture."""
-    recs = f1_packets("left")[:120]
+    recs = f1_packets("left", lap_data=True)[:240]
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
@@ -341,6 +341,7 @@ def test_the_live_f1_read_is_the_stream_of_its_capture(tmp_path):
     sender.join()
     path = game_capture.write_capture(tmp_path / "f1.hilcap", "f1", port, recs)
     _same(live, load_lap(path))
+    assert live.counts["lap_data"] == 120 and np.isfinite(live.travel[:, 1:]).all()
 
 
 def test_game_files_and_captures_refuse_what_they_cannot_read(tmp_path):
