@@ -15,7 +15,7 @@ from hil.cueing.config import FIXTURES, load_config
 from hil.cueing.modes import NEUTRAL_LEGS_M, CueingMode, CueResult, motion_limits
 from hil.cueing.realised_pose import simulator_motion
 from hil.motion_smoothing import SMOOTH_S
-from hil.perception.fidelity import ALL_CHANNELS, METRIC_CHANNELS, channel_scores, sense, weighted_rmse
+from hil.perception.fidelity import headline, sense
 from hil.perception.stimulus import vehicle_motion
 from hil.stroke_window import STROKE_WINDOW_MM
 from hil.telemetry.stream import DT_S, Stream
@@ -41,12 +41,22 @@ class Case:
     timing: dict = field(default_factory=dict)
     excess: float = 0.0
     samples: int = 0
+    headline: dict = field(default_factory=dict)   # hil.perception.fidelity.headline, without its channels
 
     def to_dict(self) -> dict:
         """JSON-ready."""
         return {"label": self.label, "weighted_rmse": self.weighted, "weighted_rmse_all": self.weighted_all,
-                "scores": self.scores, "violations": self.violations, "excess": self.excess,
-                "counts": self.counts, "timing": self.timing, "samples": self.samples}
+                "headline": self.headline, "scores": self.scores, "violations": self.violations,
+                "excess": self.excess, "counts": self.counts, "timing": self.timing, "samples": self.samples}
+
+
+def _case(label: str, veh: np.ndarray, sim: np.ndarray, result: CueResult, platform: str) -> Case:
+    h = headline(veh, sim, platform)
+    case = Case(label, h.pop("channels"), h["w"], h["w6"], constraint_violations(result, platform),
+                dict(result.counts), dict(result.timing), headline=h)
+    case.excess = constraint_excess(result, platform)
+    case.samples = len(sim)
+    return case
 
 
 def sensed(stream: Stream, result: CueResult | None = None) -> np.ndarray:
@@ -131,13 +141,7 @@ def evaluate(stream: Stream, mode: CueingMode, platform: str, label: str, veh: n
     """Run one mode on one lap and score it against the vehicle."""
     veh = sensed(stream) if veh is None else veh
     res = mode.run(stream)
-    sim = sensed(stream, res)
-    ch = channel_scores(veh, sim)
-    case = Case(label, ch, weighted_rmse(ch, METRIC_CHANNELS[platform]), weighted_rmse(ch, ALL_CHANNELS),
-                constraint_violations(res, platform), dict(res.counts), dict(res.timing))
-    case.excess = constraint_excess(res, platform)
-    case.samples = len(stream)
-    return case
+    return _case(label, veh, sensed(stream, res), res, platform)
 
 
 def rest_case(stream: Stream, platform: str, veh: np.ndarray | None = None) -> Case:
@@ -150,10 +154,7 @@ def rest_case(stream: Stream, platform: str, veh: np.ndarray | None = None) -> C
     res = CueResult("rest", stream.t_s, (), np.zeros((n, 0)), ("heave_m", "roll_rad", "pitch_rad"),
                     np.zeros((n, 3)), strokes, quantise_strokes(strokes), pose_fields(z, z, z))
     veh = sensed(stream) if veh is None else veh
-    sim = sensed(stream, res)
-    ch = channel_scores(veh, sim)
-    return Case("rest", ch, weighted_rmse(ch, METRIC_CHANNELS[platform]), weighted_rmse(ch, ALL_CHANNELS),
-                constraint_violations(res, platform))
+    return _case("rest", veh, sensed(stream, res), res, platform)
 
 
 def mpc_mode(platform: str, reference: str = "held", earlier: str | None = None) -> CueingMode:

@@ -1,5 +1,6 @@
 """`hil fidelity`: cueing modes run on one lap, each platform's sensed motion scored against the
-vehicle's (hil.perception.fidelity), with Table 5-1 maxima as the verdict."""
+vehicle's (hil.perception.fidelity.headline: W, eta, the score `hil tune` minimises), with Table 5-1
+maxima and the false-cue budget as the verdict."""
 from __future__ import annotations
 
 
@@ -7,7 +8,7 @@ from hil import table_5_1 as T51
 from hil.cueing.modes import CueingMode, motion_limits, refusal_fraction
 from hil.cueing.realised_pose import simulator_motion
 from hil.cueing.shipped_modes import ModeArgumentError, cueing_mode, mode_platform
-from hil.perception.fidelity import CHANNELS, channel_scores, sense
+from hil.perception.fidelity import CHANNELS, LAG_SEARCH_S, METRIC_CHANNELS, channel_scores, headline, sense
 from hil.perception.stimulus import vehicle_motion
 from hil.telemetry.stream import Stream
 
@@ -67,8 +68,10 @@ def evaluate(stream: Stream, platforms=PLATFORMS, cueing: dict | None = None) ->
         mode = mode if isinstance(mode, CueingMode) else CueingMode(mode)
         res = mode.run(stream)
         sensed_s = sense(*simulator_motion(res))
-        ch = channel_scores(sensed_v, sensed_s)
-        out["platforms"][name] = {"mode": mode.name, "sensed": sensed_s, "scores": ch, "limits": motion_limits(res),
+        h = headline(sensed_v, sensed_s, name) if name in METRIC_CHANNELS else None
+        ch = channel_scores(sensed_v, sensed_s) if h is None else h.pop("channels")
+        out["platforms"][name] = {"mode": mode.name, "sensed": sensed_s, "scores": ch, "headline": h,
+                                  "limits": motion_limits(res),
                                   "counts": res.counts,
                                   "refusal": None if res.frame_strokes is None else
                                   refusal_fraction(res.frame_strokes)}
@@ -90,17 +93,38 @@ def measurements(ev: dict, meta: dict | None = None):
             s = p["scores"][c]
             res.measure(f"{name}.{c}.rmse", s["rmse"], unit, informational=True)
             res.measure(f"{name}.{c}.corr", s["corr"], "1", informational=True)
+            res.measure(f"{name}.{c}.lag_s", s["lag_s"], "s", informational=True,
+                        description=f"lag of the best cross-correlation within +-{LAG_SEARCH_S:g} s (+: the "
+                                    "simulator behind the vehicle; NaN: a channel without motion)")
             res.measure(f"{name}.{c}.false_cues", s["false_cues"], "count", informational=True)
             res.measure(f"{name}.{c}.sensed_s", s["sensed_s"], "s", informational=True,
                         description="time the simulator's cue is above the perception threshold (Tables 4-1, 4-2)")
-        lim = p.get("limit")
-        if lim:
-            src = "hil/cueing/physical_limit.py (hil fidelity --bound)"
-            for key, what in (("w", "W of the mode (threshold units)"), ("w_rest", "W of the platform at rest"),
-                              ("w_optimum", "W of the feasible whole-lap optimum"),
-                              ("w_bound", "lower bound of W: no mode does better on the linearised rig")):
-                res.measure(f"{name}.{key}", lim[key], "1", informational=True, description=what, source=src)
-            res.measure(f"{name}.eta", lim["eta"], "1", informational=True, source=src,
-                        description="share of the removable sensed error the mode removes: (W_rest^2 - W^2) / "
-                                    "(W_rest^2 - W_bound^2)")
+        if p.get("headline"):
+            _headline(res, name, p["headline"], p.get("limit"))
     return res
+
+
+def _headline(res, name: str, h: dict, lim: dict | None) -> None:
+    """One platform's headline (hil.perception.fidelity.headline): W, W at rest, eta and the score
+    against the bound when --bound gave one (else against rest), the false-cue share judged."""
+    src = "hil.perception.fidelity.headline" + ("; hil/cueing/physical_limit.py (hil fidelity --bound)" if lim else "")
+    res.measure(f"{name}.w", h["w"], "1", informational=True, source=src,
+                description="W: sensed RMSE in perception-threshold units over the platform's channels")
+    res.measure(f"{name}.w_rest", h["w_rest"], "1", informational=True, source=src,
+                description="W of the platform at rest")
+    if lim:
+        res.measure(f"{name}.w_optimum", lim["w_optimum"], "1", informational=True, source=src,
+                    description="W of the feasible whole-lap optimum")
+        res.measure(f"{name}.w_bound", lim["w_bound"], "1", informational=True, source=src,
+                    description="lower bound of W: no mode does better on the linearised rig")
+    against = "W_bound the physical limit's lower bound" if h["eta_against"] == "bound" else \
+        "W_bound = 0: no bound computed (--bound computes it)"
+    res.measure(f"{name}.eta", h["eta"], "1", informational=True, source=src,
+                description=f"share of the removable sensed error the mode removes: (W_rest^2 - W^2) / (W_rest^2 - "
+                            f"W_bound^2), {against}")
+    res.measure(f"{name}.fidelity_score", h["score"], "1", informational=True, source=src,
+                description="1 - eta: the score `hil tune` minimises (0 the limit, 1 no better than rest)")
+    res.measure(f"{name}.false_cue_share", h["false_cue_share"], "1", 0.0, h["false_cue_budget"],
+                "hil.perception.fidelity.FALSE_CUE_BUDGET (a chosen value, README 'Reconstructions')",
+                description="time of wrong-way sensed cues, summed over the platform's channels, over the lap's "
+                            "time on them")

@@ -8,8 +8,8 @@ commanded and actual motion; software end positions never crossed and
 end stops never hit; faults. For the run: frames sent, received, lost and refused by the PLC
 window, and that the counts add up. For the rear pair, when both are driven: growth of the
 antiphase tracking error beyond what the commanded motion explains (hil.acceptance.antiphase),
-the seed's 6.2 finding. The cueing's vestibular fidelity score (`fidelity_score`, INFO; the score
-`hil tune` optimises, README "Tuning the cueing"), from the sensed channels the lap records.
+the seed's 6.2 finding. The cueing's fidelity (hil.perception.fidelity.headline, INFO; its score is the one
+`hil tune` minimises, README "Tuning the cueing"), from the sensed channels the lap records.
 """
 from __future__ import annotations
 
@@ -19,10 +19,8 @@ import numpy as np
 
 from hil.control.fhpp import S_ACK, S_FAULT
 from hil.bench.lockstep import FRAME_S, BenchRun
-from hil.perception.fidelity import CHANNELS, scores
+from hil.perception.fidelity import CHANNELS, FALSE_CUE_BUDGET, METRIC_CHANNELS, headline
 from hil.cueing.source import ZERO_POINT_MM, ramp_mm
-from hil.telemetry.stream import DT_S, G_MPS2
-from hil.perception.vestibular import Vestibular
 from hil.acceptance import signals
 from hil.motion_smoothing import SMOOTH_S
 from hil.acceptance.freeze import freeze_finding, frozen_in_run, live_mask
@@ -46,15 +44,8 @@ STROKE_REF_M = 0.070      # the reference zero point (seed 6.2, Fig 6-14)
 #: the frame's stroke is the plugin's nominal (seed 6.3); lag searched up to 1 s
 CMD_MAX_LAG_S = 1.0
 SMALL_ANGLE_RAD = 0.15
-#: the fidelity score (README "Tuning the cueing"): the sensed channels each platform can move,
-#: the weight of each channel, and the weights of its two terms (RMSE against a platform at rest,
-#: 1 - correlation); 0 is perfect, 1 is what a platform that does not move gives
-FIDELITY_CHANNELS = {"2dof": ("fx", "fz", "wy"), "3dof": ("fx", "fy", "fz", "wx", "wy")}
-FIDELITY_WEIGHTS = {"fx": 1.0, "fy": 1.0, "fz": 0.5, "wx": 0.5, "wy": 0.5}
-FIDELITY_TERMS = {"rmse": 0.5, "corr": 0.5}
-SRC_FIDELITY = "README 'Tuning the cueing': fidelity score (per-channel RMSE vs a resting platform, correlation)"
-#: a channel whose vehicle motion a resting platform matches within this RMS has nothing to cue
-NOTHING_TO_CUE = 1e-9
+SRC_FIDELITY = ("hil.perception.fidelity.headline: 1 - eta against a platform at rest, W^2 / W_rest^2 (the "
+                "score `hil tune` minimises; README 'Tuning the cueing')")
 
 
 @dataclass(frozen=True)
@@ -87,42 +78,6 @@ def lap_measurements(run: BenchRun, name: str = "live lap", findings: list[str] 
         _rear_pair(res, run, sel, live_setpoints[2] & live_setpoints[3])
     _fidelity(res, run)
     return res
-
-
-def resting_sensed(n: int) -> np.ndarray:
-    """Sensed motion (n, 6) of a platform that does not move: gravity alone on z (Tables 4-1, 4-2)."""
-    vest = Vestibular(DT_S)
-    return np.column_stack([vest.sense_force(np.tile([0.0, 0.0, G_MPS2], (n, 1))),
-                            vest.sense_rotation(np.zeros((n, 3)))])
-
-
-def fidelity_channels(veh: np.ndarray, sim: np.ndarray, platform: str) -> dict:
-    """Per channel of the platform: RMSE and correlation of sensed simulator against sensed vehicle
-    (hil fidelity's scores), the RMSE a resting platform gives, and the channel's term of the score
-    (None where the vehicle gives nothing to cue)."""
-    veh, sim = np.asarray(veh, float), np.asarray(sim, float)
-    rest = resting_sensed(len(veh))
-    index = {c: i for i, (c, _) in enumerate(CHANNELS)}
-    out = {}
-    for c in FIDELITY_CHANNELS[platform]:
-        i = index[c]
-        s = scores(veh[:, i], sim[:, i], veh[:, i])
-        rest_rmse = float(np.sqrt(np.mean((veh[:, i] - rest[:, i]) ** 2)))
-        term = (FIDELITY_TERMS["rmse"] * s["rmse"] / rest_rmse + FIDELITY_TERMS["corr"] * (1.0 - s["corr"])
-                if rest_rmse > NOTHING_TO_CUE else None)
-        out[c] = {"rmse": s["rmse"], "corr": s["corr"], "rest_rmse": rest_rmse, "term": term}
-    return out
-
-
-def fidelity_score(veh: np.ndarray, sim: np.ndarray, platform: str) -> float:
-    """The fidelity score of one lap [1]: the FIDELITY_WEIGHTS-weighted mean over the platform's
-    channels with something to cue of 0.5 RMSE / RMSE_rest + 0.5 (1 - correlation), sensed (N, 6)
-    vehicle against sensed simulator; 0 perfect, 1 a resting platform; NaN: nothing to cue."""
-    ch = fidelity_channels(veh, sim, platform)
-    used = {c: v["term"] for c, v in ch.items() if v["term"] is not None}
-    if not used:
-        return float("nan")
-    return float(sum(FIDELITY_WEIGHTS[c] * t for c, t in used.items()) / sum(FIDELITY_WEIGHTS[c] for c in used))
 
 
 def _frame_rows(run: BenchRun, first_row: int, n: int) -> np.ndarray:
@@ -158,21 +113,29 @@ def _lap_frames(run: BenchRun, first_row: int) -> int | None:
 
 
 def _fidelity(res: TestResult, run: BenchRun) -> None:
-    """The cueing's fidelity score on this lap (INFO), from the sensed channels the lap recorded."""
+    """The cueing's fidelity on this lap (INFO: the lap's verdict is the rig's), from the sensed
+    channels the lap recorded: hil.perception.fidelity.headline, as `hil fidelity` and `hil tune`."""
     platform = run.metadata.get("platform")
-    if platform not in FIDELITY_CHANNELS or "vest.vehicle_fx" not in run.recording:
+    if platform not in METRIC_CHANNELS or "vest.vehicle_fx" not in run.recording:
         return
     live = np.flatnonzero(np.isfinite(run.recording["vest.vehicle_fx"]))
     n = _lap_frames(run, int(live[0])) if live.size else None
-    score = float("nan")
+    nan = float("nan")
+    h = {"score": nan, "w": nan, "w_rest": nan, "false_cue_share": nan}
     if n:
         rows = _frame_rows(run, int(live[0]), n)
         veh = np.column_stack([run.recording[f"vest.vehicle_{c}"][rows] for c, _ in CHANNELS])
         sim = np.column_stack([run.recording[f"vest.sim_{c}"][rows] for c, _ in CHANNELS])
-        score = fidelity_score(veh, sim, platform)
-    res.measure("cueing.fidelity_score", score, "1", informational=True,
-                description=f"{SRC_FIDELITY}; 0 perfect, 1 a platform at rest (the score `hil tune` minimises)"
-                + ("" if n else "; the lap frames could not be told from the ramp-out (NaN)"))
+        h = headline(veh, sim, platform)
+    cut = "" if n else "; the lap frames could not be told from the ramp-out (NaN)"
+    res.measure("cueing.fidelity_score", h["score"], "1", informational=True,
+                description=f"{SRC_FIDELITY}; 0 the limit, 1 no better than a platform at rest" + cut)
+    res.measure("cueing.w", h["w"], "1", informational=True,
+                description="W: sensed RMSE in perception-threshold units over the platform's channels" + cut)
+    res.measure("cueing.w_rest", h["w_rest"], "1", informational=True, description="W of a platform at rest" + cut)
+    res.measure("cueing.false_cue_share", h["false_cue_share"], "1", informational=True,
+                description=f"time of wrong-way sensed cues over the lap's time on the platform's channels (hil "
+                            f"fidelity judges it against {FALSE_CUE_BUDGET:g})" + cut)
 
 
 def _frames(res: TestResult, run: BenchRun) -> None:

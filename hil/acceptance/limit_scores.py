@@ -9,17 +9,18 @@ from hil.telemetry.stream import Stream
 def attach_limits(ev: dict, stream: Stream, solver: str = "clarabel") -> list[str]:
     """Add to each platform of ``ev`` its physical limit on ``stream`` (hil.cueing.physical_limit) and
     the mode's W and eta against it (hil.perception.fidelity.removed_share); the lines that say so."""
-    from hil.acceptance.cueing_case import constraint_series, rest_case
+    from hil.acceptance.cueing_case import constraint_series
     from hil.cueing.physical_limit import limit
-    from hil.perception.fidelity import METRIC_CHANNELS, removed_share, weighted_rmse
+    from hil.perception.fidelity import headline
     lines = []
     for name, p in ev["platforms"].items():
         lim = limit(stream, name, checks=constraint_series, solver=solver)
-        rest = rest_case(stream, name, ev["vehicle"]).weighted
-        w = weighted_rmse(p["scores"], METRIC_CHANNELS[name])
+        h = headline(ev["vehicle"], p["sensed"], name, w_bound=lim.w_bound)
+        h.pop("channels")
+        p["headline"] = h
+        w, rest = h["w"], h["w_rest"]
         p["limit"] = {"w": w, "w_rest": rest, "w_optimum": lim.w_opt, "w_bound": lim.w_bound,
-                      "eta": removed_share(w, rest, lim.w_bound), "seconds": lim.seconds,
-                      "bound_status": lim.solver["bound"]["status"]}
+                      "eta": h["eta"], "seconds": lim.seconds, "bound_status": lim.solver["bound"]["status"]}
         lines.append(f"physical limit {name}: W {w:.3f} ({p['mode']}), at rest {rest:.3f}, whole-lap optimum "
                      f"{lim.w_opt:.3f}, lower bound {lim.w_bound:.3f}; eta {100 * p['limit']['eta']:.1f} % of the "
                      f"removable sensed error ({lim.seconds:.0f} s; the bound's solve {lim.solver['bound']['status']}"

@@ -1,17 +1,25 @@
 """The one fidelity measure: the vehicle's sensed motion against the simulator's, per channel (RMSE,
-correlation, false cues) and weighted (W: RMSE in units of each channel's perception threshold).
+correlation, lag of the best cross-correlation, false cues) and as a headline (``headline``).
 
 Sensed motion is the vestibular models' output (Tables 4-1, 4-2, bilinear at 10 ms), thresholded.
 W = sqrt(mean over the platform's channels of (RMSE_c / threshold_c)^2), over the channels the
 platform can move (3dof fx fy fz wx wy; 2dof fx fz wy); W6 is the same over all six channels.
-`hil fidelity`, `hil lap`, the mpc comparison and the tuners all score with these functions.
+
+The headline reads W against the limit: eta = (W_rest^2 - W^2) / (W_rest^2 - W_bound^2), the share
+of the sensed error a platform at rest leaves that the mode removes, of what any mode could remove
+(W_bound: hil.cueing.physical_limit's lower bound; without it, W_bound = 0 and eta says so:
+``eta_against`` "rest"). The score a tuner minimises is 1 - eta (0: the limit reached, 1: no better
+than rest). False cues are a judged budget beside it, not in W: the false-cue share, the time the
+simulator's sensed cue points against the vehicle's summed over the platform's channels, over the
+lap's time on those channels, at most FALSE_CUE_BUDGET.
+`hil fidelity`, `hil lap`, `hil tune`, the mpc comparison and campaigns all score with ``headline``.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from hil.perception.vestibular import CANAL_THRESHOLD_RADPS, OTO_THRESHOLD_MPS2, Vestibular
-from hil.telemetry.stream import DT_S
+from hil.telemetry.stream import DT_S, G_MPS2
 
 CHANNELS = (("fx", "m/s^2"), ("fy", "m/s^2"), ("fz", "m/s^2"), ("wx", "rad/s"), ("wy", "rad/s"), ("wz", "rad/s"))
 #: perception threshold of each channel (seed Tables 4-1, 4-2): a cue inside it is sensed as 0
@@ -19,6 +27,11 @@ THRESHOLDS = dict(zip((c for c, _ in CHANNELS), (*OTO_THRESHOLD_MPS2, *CANAL_THR
 #: the channels each platform can move (no yaw; the partial 2-DOF has no roll)
 METRIC_CHANNELS = {"3dof": ("fx", "fy", "fz", "wx", "wy"), "2dof": ("fx", "fz", "wy")}
 ALL_CHANNELS = tuple(c for c, _ in CHANNELS)
+#: the lag of the best cross-correlation is searched within +-LAG_SEARCH_S
+LAG_SEARCH_S = 2.0
+#: the false-cue share a mode may have (a chosen value, README "Reconstructions": a wrong-way cue in at
+#: most one in twenty moments of each channel; on DR2 3-DOF the tuned classical has 2.9 %, mpc held 7.3 %)
+FALSE_CUE_BUDGET = 0.05
 
 
 def sense(f_mps2: np.ndarray, omega_radps: np.ndarray) -> np.ndarray:
@@ -33,8 +46,31 @@ def scores(veh: np.ndarray, sim: np.ndarray, veh_raw: np.ndarray) -> dict:
     corr = float(np.corrcoef(veh, sim)[0, 1]) if np.std(veh) > 0 and np.std(sim) > 0 else 0.0
     false = (sim != 0.0) & (np.sign(sim) == -np.sign(veh_raw)) & (veh_raw != 0.0)
     episodes = int(np.count_nonzero(np.diff(false.astype(int)) == 1) + int(false[0])) if len(false) else 0
-    return {"rmse": rmse, "corr": corr, "false_cues": episodes, "false_cue_s": float(false.sum() * DT_S),
-            "sensed_s": float(np.count_nonzero(sim) * DT_S)}
+    return {"rmse": rmse, "corr": corr, "lag_s": best_lag(veh, sim), "false_cues": episodes,
+            "false_cue_s": float(false.sum() * DT_S), "sensed_s": float(np.count_nonzero(sim) * DT_S)}
+
+
+def best_lag(veh: np.ndarray, sim: np.ndarray) -> float:
+    """The lag [s] (+: the simulator behind the vehicle) within +-LAG_SEARCH_S at which their
+    correlation (each mean-removed, over the overlap) is largest; NaN where either is constant."""
+    veh, sim = np.asarray(veh, float), np.asarray(sim, float)
+    if len(veh) < 2 or np.std(veh) == 0 or np.std(sim) == 0:
+        return float("nan")
+    a, b = veh - veh.mean(), sim - sim.mean()
+    n = len(a)
+    m = min(int(round(LAG_SEARCH_S / DT_S)), n - 1)
+    size = 1 << int(np.ceil(np.log2(2 * n)))
+    full = np.fft.irfft(np.conj(np.fft.rfft(a, size)) * np.fft.rfft(b, size), size)   # full[k] = sum a[i] b[i+k]
+    lags = np.arange(-m, m + 1)
+    cross = full[lags % size]
+    ca, cb = np.concatenate([[0.0], np.cumsum(a * a)]), np.concatenate([[0.0], np.cumsum(b * b)])
+    # the overlap of a[i] with b[i+k]: a[0:n-k], b[k:n] for k >= 0; a[-k:n], b[0:n+k] for k < 0
+    ea = np.where(lags >= 0, ca[n - np.maximum(lags, 0)], ca[n] - ca[np.maximum(-lags, 0)])
+    eb = np.where(lags >= 0, cb[n] - cb[np.maximum(lags, 0)], cb[n + np.minimum(lags, 0)])
+    den = np.sqrt(ea * eb)
+    corr = np.where(den > 0, cross / np.where(den > 0, den, 1.0), -np.inf)
+    at = int(lags[int(np.argmax(corr))])
+    return float(at * DT_S)
 
 
 def weighted_rmse(channel_scores: dict, channels) -> float:
@@ -48,6 +84,30 @@ def removed_share(w: float, w_rest: float, w_bound: float) -> float:
     W_bound^2), W_bound the lower bound of hil.cueing.physical_limit (NaN when nothing is removable)."""
     room = w_rest ** 2 - w_bound ** 2
     return float((w_rest ** 2 - w ** 2) / room) if room > 0 else float("nan")
+
+
+def resting_sensed(n: int) -> np.ndarray:
+    """Sensed motion (n, 6) of a platform that does not move: gravity alone on z (Tables 4-1, 4-2)."""
+    return sense(np.tile([0.0, 0.0, G_MPS2], (n, 1)), np.zeros((n, 3)))
+
+
+def headline(veh: np.ndarray, sim: np.ndarray, platform: str, w_bound: float | None = None,
+             budget: float = FALSE_CUE_BUDGET) -> dict:
+    """The one fidelity measure of sensed simulator ``sim`` against sensed vehicle ``veh`` (N, 6) on
+    ``platform`` (module docstring): ``channels`` (channel_scores), ``w``, ``w6``, ``w_rest``,
+    ``w_bound`` (None: not known), ``eta`` and what it is against, ``score`` = 1 - eta (NaN where a
+    resting platform matches the vehicle: nothing to cue), the false cues (episodes, share) and
+    whether the share is within ``budget``."""
+    ch = channel_scores(veh, sim)
+    channels = METRIC_CHANNELS[platform]
+    w, w_rest = weighted_rmse(ch, channels), weighted_rmse(channel_scores(veh, resting_sensed(len(veh))), channels)
+    eta = removed_share(w, w_rest, 0.0 if w_bound is None else w_bound)
+    lap_s = len(veh) * DT_S * len(channels)
+    share = sum(ch[c]["false_cue_s"] for c in channels) / lap_s if lap_s > 0 else 0.0
+    return {"channels": ch, "w": w, "w6": weighted_rmse(ch, ALL_CHANNELS), "w_rest": w_rest, "w_bound": w_bound,
+            "eta": eta, "eta_against": "rest" if w_bound is None else "bound", "score": 1.0 - eta,
+            "false_cues": int(sum(ch[c]["false_cues"] for c in channels)), "false_cue_share": float(share),
+            "false_cue_budget": budget, "false_cues_within_budget": bool(share <= budget)}
 
 
 def channel_scores(veh: np.ndarray, sim: np.ndarray) -> dict:

@@ -57,6 +57,8 @@ def render(lap: str, platform: str, cases: list) -> str:
     rel = [f"{100 * (c.weighted / base.weighted - 1):.1f}%" if base.weighted > 0 else "n/a" for c in cases]
     lines.append(f"{'vs ' + base.label:10s}" + "".join(f"{x:>{w}s}" for x in rel))
     lines.append(f"{'W6':10s}" + "".join(f"{c.weighted_all:>{w}.3f}" for c in cases))
+    lines.append(f"{'score':10s}" + "".join(f"{c.headline['score']:>{w}.4f}" for c in cases))
+    lines.append(f"{'false cue':10s}" + "".join(f"{c.headline['false_cue_share']:>{w}.3f}" for c in cases))
     lines.append(f"{'violations':10s}" + "".join(f"{sum(c.violations.values()):>{w}d}" for c in cases))
     for c in cases:
         bad = {k: v for k, v in c.violations.items() if v}
@@ -71,7 +73,9 @@ def render(lap: str, platform: str, cases: list) -> str:
                          f"over {t['budget_ms']:g} ms {t['over_budget']}; solve p50 {t['solve_ms_p50']:.3f} ms "
                          f"p99 {t['solve_ms_p99']:.3f} ms max {t['solve_ms_max']:.3f} ms; "
                          f"real-time factor {t.get('realtime_factor', float('nan')):.1f}")
-    lines.append("  cells: RMSE / correlation / false-cue episodes (hil fidelity's scores)")
+    lines.append("  cells: RMSE / correlation / false-cue episodes (hil fidelity's scores); score: 1 - eta against "
+                 "rest, `hil tune`'s; false cue: the false-cue share (budget "
+                 f"{cases[0].headline['false_cue_budget']:g}) (hil.perception.fidelity.headline)")
     return "\n".join(lines)
 
 

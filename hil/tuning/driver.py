@@ -2,7 +2,8 @@
 
 The study minimises two objectives, the training fidelity score and the workspace used, under the
 hard constraints (Optuna's ``Trial.set_constraint``: the samples breaking a constraint and the summed
-excess; a trial with a violation is never on the Pareto front nor chosen). Trials are asked in
+excess) and the false-cue budget (the largest share over the laps above it; hil.perception.fidelity);
+a trial that breaks one is never on the Pareto front nor chosen. Trials are asked in
 batches of ``batch`` (the file's key): the driver asks a
 batch, submits each trial's evaluation (hil.tuning.objective.evaluate_task) to the cluster of
 `hil campaign` (hil.campaign.driver: an embedded LocalCluster or ``--scheduler``), tells the study
@@ -120,7 +121,7 @@ def mark_interrupted(study, numbers=None) -> int:
 def task_of(spec, params: dict, laps, number=None) -> dict:
     """What a worker gets: plain data."""
     return {"number": number, "cueing": spec.cueing, "platform": spec.platform, "params": dict(params),
-            "laps": [x.to_dict() for x in laps]}
+            "laps": [x.to_dict() for x in laps], "false_cue_budget": spec.false_cue_budget}
 
 
 def run_tune(spec, out_dir, scheduler: str | None = None, workers: int | None = None, *, stream=None,
@@ -202,16 +203,19 @@ def _tell(study, trial, r: dict) -> str:
             trial.set_user_attr("traceback", r["traceback"][-4000:])
         study.tell(trial, state=TrialState.FAIL)
         return f"trial #{trial.number}: FAILED: {r['error']}"
-    cons = [float(r["violation_samples"]), float(r["excess"])]
+    cons = [float(r["violation_samples"]), float(r["excess"]), float(r["false_cues_over"])]
     trial.set_constraint("violation_samples", cons[0])     # feasible: every constraint <= 0
     trial.set_constraint("excess", cons[1])
-    trial.set_user_attr("training", {k: {"score": v["score"], "workspace": v["workspace"],
-                                         "violation_samples": v["violation_samples"], "violations": v["violations"]}
+    trial.set_constraint("false_cues_over", cons[2])       # the false-cue share above its budget
+    trial.set_user_attr("training", {k: {"score": v["score"], "w": v["w"], "false_cue_share": v["false_cue_share"],
+                                         "workspace": v["workspace"], "violation_samples": v["violation_samples"],
+                                         "violations": v["violations"]}
                                      for k, v in r["laps"].items()})
     trial.set_user_attr("violation_samples", r["violation_samples"])
     trial.set_user_attr("wall_s", r.get("wall_s"))
     study.tell(trial, [r["score"], r["workspace"]])
-    ok = "feasible" if max(cons) <= 0 else f"{r['violation_samples']} violating samples"
+    ok = ("feasible" if max(cons) <= 0 else f"{r['violation_samples']} violating samples" if max(cons[:2]) > 0
+          else f"false cues {cons[2]:+.3f} over the budget")
     return (f"trial #{trial.number}: score {r['score']:.4f}, workspace {r['workspace']:.3f}, {ok}"
             f"  {r.get('wall_s', 0):.1f} s")
 

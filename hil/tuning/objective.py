@@ -1,11 +1,12 @@
 """One trial's evaluation: a cueing configuration on a set of laps, scored and checked.
 
-Per lap: the fidelity score of `hil lap` (hil.acceptance.lap.fidelity_score: sensed vehicle against
-sensed simulator, the same function on the same signals), the hard constraints of the classical
-baseline's tuner on the commanded strokes (hil.acceptance.cueing_case.constraint_violations: Table 5-1
-on every moving actuator, the 10..130 mm window, the tilt-rate thresholds) and the workspace used.
-Over the set: the mean score of the laps that have something to cue, the largest workspace, the
-violations summed. Runs in a Dask worker; laps and their sensed vehicle motion are cached per process.
+Per lap: the one fidelity measure (hil.perception.fidelity.headline, as `hil fidelity`, `hil lap`
+and the mpc comparison report it: its score 1 - eta against a platform at rest, W, the false-cue
+share), the hard constraints on the commanded strokes (hil.acceptance.cueing_case.constraint_violations:
+Table 5-1 on every moving actuator, the 10..130 mm window, the tilt-rate thresholds) and the
+workspace used. Over the set: the mean score of the laps that have something to cue, the largest
+workspace, the violations summed, and the false-cue share above its budget (the largest over the
+laps: a constraint like the others). Runs in a Dask worker; laps and their sensed vehicle motion are cached per process.
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ import numpy as np
 
 from plc_emulator.input_error import InputError
 
-from hil.acceptance.lap import fidelity_channels, fidelity_score
+from hil.perception.fidelity import FALSE_CUE_BUDGET, METRIC_CHANNELS, headline
 from hil.acceptance.lap_run import head
 from hil.cueing.config import load_config
 from hil.tuning.classical_baseline import with_params
@@ -49,7 +50,7 @@ def workspace_used(stroke_mm: np.ndarray, platform: str) -> float:
     return float(np.max(np.ptp(s, axis=0)) / (hi - lo)) if len(s) else 0.0
 
 
-def evaluate_config(cfg, platform: str, laps) -> dict:
+def evaluate_config(cfg, platform: str, laps, false_cue_budget: float = FALSE_CUE_BUDGET) -> dict:
     """Score ``cfg`` (a WashoutConfig) on ``laps`` (dicts: label, lap, duration_s): per lap and over the set."""
     mode = CueingMode(cfg.name, cfg)
     per = {}
@@ -58,16 +59,20 @@ def evaluate_config(cfg, platform: str, laps) -> dict:
         res = mode.run(stream)
         sim = sensed(stream, res)
         bad = constraint_violations(res, platform)
+        h = headline(veh, sim, platform, budget=false_cue_budget)
         per[lap["label"]] = {
-            "score": fidelity_score(veh, sim, platform),
-            "channels": fidelity_channels(veh, sim, platform),
+            "score": h["score"], "w": h["w"], "w_rest": h["w_rest"], "false_cue_share": h["false_cue_share"],
+            "channels": {c: {k: h["channels"][c][k] for k in ("rmse", "corr", "lag_s", "false_cues")}
+                         for c in METRIC_CHANNELS[platform]},
             "violations": {k: v for k, v in bad.items() if v}, "violation_samples": int(sum(bad.values())),
             "excess": constraint_excess(res, platform), "workspace": workspace_used(res.stroke_mm, platform)}
     scored = [v["score"] for v in per.values() if math.isfinite(v["score"])]
     return {"score": float(np.mean(scored)) if scored else float("nan"),
             "workspace": max((v["workspace"] for v in per.values()), default=0.0),
             "violation_samples": sum(v["violation_samples"] for v in per.values()),
-            "excess": float(sum(v["excess"] for v in per.values())), "laps": per}
+            "excess": float(sum(v["excess"] for v in per.values())),
+            "false_cues_over": max((v["false_cue_share"] - false_cue_budget for v in per.values()), default=0.0),
+            "laps": per}
 
 
 def evaluate_task(task: dict) -> dict:
@@ -77,7 +82,8 @@ def evaluate_task(task: dict) -> dict:
     out = {"number": task.get("number"), "pid": os.getpid()}
     try:
         cfg = with_params(_base(task["cueing"]), task["params"])
-        out.update(evaluate_config(cfg, task["platform"], task["laps"]))
+        out.update(evaluate_config(cfg, task["platform"], task["laps"],
+                                   task.get("false_cue_budget", FALSE_CUE_BUDGET)))
         if not math.isfinite(out["score"]):
             out["error"] = "no lap of the set has anything this platform can cue"
     except InputError as exc:

@@ -16,7 +16,7 @@ import math
 import re
 from pathlib import Path
 
-from hil.acceptance.lap import FIDELITY_CHANNELS, FIDELITY_TERMS, FIDELITY_WEIGHTS
+from hil.perception.fidelity import METRIC_CHANNELS
 from hil.cueing.config import load_config
 from hil.tuning.classical_baseline import params_of, with_params, yaml_text
 from hil.tuning.front import chosen_trial, feasible, feasible_trials, pareto_front
@@ -31,8 +31,11 @@ MAX_FRONT_VALIDATED = 20
 def _brief(ev: dict) -> dict:
     """An evaluation without the per-channel details."""
     return {"score": ev["score"], "workspace": ev["workspace"], "violation_samples": ev["violation_samples"],
-            "laps": {k: {"score": v["score"], "workspace": v["workspace"], "violation_samples": v["violation_samples"],
-                         "violations": v["violations"]} for k, v in ev["laps"].items()}}
+            "false_cues_over": ev.get("false_cues_over", 0.0),
+            "laps": {k: {"score": v["score"], "w": v.get("w"), "w_rest": v.get("w_rest"),
+                         "false_cue_share": v.get("false_cue_share"), "workspace": v["workspace"],
+                         "violation_samples": v["violation_samples"], "violations": v["violations"]}
+                     for k, v in ev["laps"].items()}}
 
 
 def _laps(laps) -> list[dict]:
@@ -75,7 +78,7 @@ def build_report(spec, study, out: Path) -> dict:
                    "failed": sum(1 for t in trials
                                  if t.state == TrialState.FAIL and not t.user_attrs.get("interrupted")),
                    "interrupted": sum(1 for t in trials if t.user_attrs.get("interrupted"))},
-        "score": {"channels": FIDELITY_CHANNELS[spec.platform], "weights": FIDELITY_WEIGHTS, "terms": FIDELITY_TERMS},
+        "score": {"channels": list(METRIC_CHANNELS[spec.platform]), "false_cue_budget": spec.false_cue_budget},
         "start": start, "chosen": None,
         "pareto": [{"number": t.number, "score": t.values[0], "workspace": t.values[1],
                     "validation_score": validation(t)["score"] if i < MAX_FRONT_VALIDATED else None,
@@ -110,8 +113,8 @@ def _header(spec, best, start) -> list[str]:
             f" sampler seed {spec.seed}),",
             f"starting from {spec.cueing}: training fidelity score {best.values[0]:.6f} (start "
             f"{start['training']['score']:.6f}), workspace used {best.values[1]:.4f} of the 10..130 mm window.",
-            "Fidelity score: README 'Tuning the cueing' (0 perfect, 1 a platform at rest); hard constraints met on "
-            "every training lap.",
+            "Fidelity score: 1 - eta against a platform at rest, W^2 / W_rest^2 (hil.perception.fidelity.headline; "
+            "0 perfect, 1 no better than rest); hard constraints and the false-cue budget met on every training lap.",
             "Training laps: " + ", ".join(x.label for x in spec.training) + "; validation laps: "
             + ", ".join(x.label for x in spec.validation) + "."]
 
@@ -140,11 +143,6 @@ def worse_on_validation(s: dict) -> bool:
     return a is not None and b is not None and a > b
 
 
-def _weights(w) -> str:
-    """The channel weights as a reader writes them (fx 1, fy 1, ...), not a Python mapping."""
-    return ", ".join(f"{k} {v:g}" for k, v in w.items()) if isinstance(w, dict) else str(w)
-
-
 def render_markdown(s: dict) -> str:
     """report.md: the start and chosen configurations' scores, the Pareto front, the parameters."""
     st, ch = s["start"], s["chosen"]
@@ -153,9 +151,11 @@ def render_markdown(s: dict) -> str:
              f"trials: {s['trials']['complete']} complete ({s['trials']['feasible']} feasible), "
              f"{s['trials']['failed']} failed, "
              f"{s['trials']['interrupted']} interrupted, budget {s['trials']['budget']}.", "",
-             "Fidelity score (lower is better; 0 perfect, 1 a platform at rest): weighted mean over the channels "
-             f"{', '.join(s['score']['channels'])} (weights {_weights(s['score']['weights'])}) of "
-             f"{s['score']['terms']['rmse']} RMSE / RMSE_rest + {s['score']['terms']['corr']} (1 - correlation).", "",
+             "Fidelity score (lower is better; 0 perfect, 1 no better than a platform at rest): 1 - eta against rest, "
+             "W^2 / W_rest^2, W the sensed RMSE in perception-threshold units over the channels "
+             f"{', '.join(s['score']['channels'])} (hil.perception.fidelity.headline, what `hil fidelity`, `hil lap` "
+             "and the mpc comparison report); a constraint with the hard ones: the false-cue share at most "
+             f"{s['score']['false_cue_budget']:g} on every lap.", "",
              "| | training score | validation score | workspace used | violating samples (training / validation) |",
              "|---|---|---|---|---|",
              f"| start | {_fmt(st['training']['score'])} | {_fmt(st['validation']['score'])} | "

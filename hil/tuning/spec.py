@@ -17,6 +17,7 @@ from plc_emulator.yaml_file import read_yaml, shown, shown_key, unknown_keys
 
 from hil.campaign.spec import LAP_NAMES, _Reader
 from hil.cueing.config import WashoutConfig, load_config
+from hil.perception.fidelity import FALSE_CUE_BUDGET
 from hil.tuning.budget import DEFAULT_TRIALS, MAX_TRIALS
 from hil.tuning.classical_baseline import PARAMS, TUNABLE
 from hil.telemetry.lap_names import named_lap, resolve_lap
@@ -24,7 +25,7 @@ from hil.telemetry.laps import load_lap
 from hil.telemetry.manoeuvres import MANOEUVRES, PREFIX
 
 KEYS = ("name", "description", "cueing", "platform", "parameters", "training", "validation", "trials", "batch",
-        "seed", "startup_trials")
+        "seed", "startup_trials", "false_cue_budget")
 PLATFORMS = ("2dof", "3dof")
 MAX_BATCH = 64
 MAX_SEED = 2**31 - 1
@@ -83,6 +84,7 @@ class TuneSpec:
     seed: int
     startup_trials: int
     sha256: str
+    false_cue_budget: float = FALSE_CUE_BUDGET   # the false-cue share a trial may have on any lap
 
     @property
     def start_config(self) -> WashoutConfig:
@@ -94,6 +96,8 @@ class TuneSpec:
         configuration, platform, parameter box and laps (budget, batch and seed may change)."""
         doc = {"cueing": self.cueing, "platform": self.platform, "parameters": [list(p) for p in self.parameters],
                "training": [x.to_dict() for x in self.training], "validation": [x.to_dict() for x in self.validation]}
+        if self.false_cue_budget != FALSE_CUE_BUDGET:
+            doc["false_cue_budget"] = self.false_cue_budget
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -126,9 +130,10 @@ def load_tune(path: str | Path) -> TuneSpec:
     batch = r.integer("batch", doc.get("batch", DEFAULT_BATCH), 1, MAX_BATCH)
     seed = r.integer("seed", doc.get("seed", DEFAULT_SEED), 0, MAX_SEED)
     startup = r.integer("startup_trials", doc.get("startup_trials", DEFAULT_STARTUP), 0, MAX_TRIALS)
+    budget = r.number("false_cue_budget", doc.get("false_cue_budget", FALSE_CUE_BUDGET), 0.0, 1.0)
     raw = path.read_bytes()
     return TuneSpec(path, name, description, cueing, platform, parameters, tuple(training), tuple(validation),
-                    trials, batch, seed, startup, hashlib.sha256(raw).hexdigest())
+                    trials, batch, seed, startup, hashlib.sha256(raw).hexdigest(), budget)
 
 
 def _cueing(r: _TuneReader, doc: dict) -> tuple[str, WashoutConfig]:

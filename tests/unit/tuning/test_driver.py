@@ -21,12 +21,15 @@ def _stand_in():
     # a closure: Dask cannot pickle it by reference (this module is not importable in the workers),
     # so it goes by value (cloudpickle)
     def fake_evaluate(task):
-        """Score = distance to scale_fx 0.3; workspace = scale_fx; infeasible above scale_fx 0.25."""
-        x = task["params"]["scale_fx"]
+        """Score = distance to scale_fx 0.3; workspace = scale_fx; infeasible above scale_fx 0.25 (a hard
+        constraint) and below prefilter_hz 1.0 (over the false-cue budget)."""
+        x, f = task["params"]["scale_fx"], task["params"]["prefilter_hz"]
         bad = x > 0.25
-        return {"number": task["number"], "score": abs(x - 0.3) + 0.1 * task["params"]["prefilter_hz"],
+        return {"number": task["number"], "score": abs(x - 0.3) + 0.1 * f,
                 "workspace": x, "violation_samples": 7 if bad else 0, "excess": 0.5 if bad else 0.0,
-                "laps": {"l": {"score": 0.0, "workspace": x, "violation_samples": 0, "violations": {}}}, "wall_s": 0.0}
+                "false_cues_over": 0.01 if f < 1.0 else -0.01,
+                "laps": {"l": {"score": 0.0, "w": 1.0, "false_cue_share": 0.0, "workspace": x, "violation_samples": 0,
+                               "violations": {}}}, "wall_s": 0.0}
     return fake_evaluate
 
 
@@ -82,10 +85,14 @@ def test_infeasible_trials_are_never_chosen_nor_on_the_front(tmp_path):
     study = open_study(spec, out)
     done = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
     assert any(t.params["scale_fx"] > 0.25 for t in done), "the search never tried an infeasible point"
+    assert any(t.params["prefilter_hz"] < 1.0 for t in done), "the search never tried a point over the budget"
     best = chosen_trial(study)
-    assert best.params["scale_fx"] <= 0.25
-    assert min(t.values[0] for t in done if t.params["scale_fx"] <= 0.25) == best.values[0]
-    assert all(t.params["scale_fx"] <= 0.25 for t in pareto_front(study))
+
+    def ok(t):
+        return t.params["scale_fx"] <= 0.25 and t.params["prefilter_hz"] >= 1.0
+    assert ok(best)
+    assert min(t.values[0] for t in done if ok(t)) == best.values[0]
+    assert all(ok(t) for t in pareto_front(study))
 
 
 def test_the_study_is_the_same_on_one_worker_and_on_two(tmp_path):

@@ -8,7 +8,7 @@ from hil.cli import main
 from hil.tuning.report import _html, render_markdown, render_terminal, worse_on_validation
 
 
-def test_the_page_marks_up_code_and_bold_and_names_the_weights(tmp_path, capsys):
+def test_the_page_marks_up_code_and_bold_and_names_the_channels_and_budget(tmp_path, capsys):
     f = tmp_path / "tune.yaml"
     f.write_text("cueing: 2dof\nplatform: 2dof\ntraining: [manoeuvre:braking]\nvalidation: [manoeuvre:bumps]\n"
                  "trials: 2\nbatch: 2\nseed: 3\nstartup_trials: 2\n")
@@ -18,15 +18,15 @@ def test_the_page_marks_up_code_and_bold_and_names_the_weights(tmp_path, capsys)
     assert "`" not in page and "**" not in page and "{'" not in page
     assert "start configuration <code>2dof</code>" in page and "<code>tuned.yaml</code> read back" in page
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    weights = render_markdown(summary).split("(weights ", 1)[1].split(")", 1)[0]
-    assert weights.startswith("fx ") and "{" not in weights and ":" not in weights
+    said = render_markdown(summary).split("over the channels ", 1)[1].split(" (", 1)[0]
+    assert said == "fx, fz, wy" and "false-cue share at most 0.05 on every lap" in render_markdown(summary)
 
 
 def _summary(start_val: float, chosen_val: float | None) -> dict:
     brief = {"score": 0.5, "workspace": 0.1, "violation_samples": 0, "laps": {}}
     s = {"study": "t", "platform": "2dof", "file": "t.yaml", "start_cueing": "2dof",
          "trials": {"complete": 2, "feasible": 2, "failed": 0, "interrupted": 0, "budget": 2},
-         "score": {"channels": ["fx"], "weights": {"fx": 1.0}, "terms": {"rmse": 0.5, "corr": 0.5}},
+         "score": {"channels": ["fx"], "false_cue_budget": 0.05},
          "start": {"training": brief, "validation": {**brief, "score": start_val}, "params": {}},
          "chosen": None, "pareto": [], "parameters": [], "failures": []}
     if chosen_val is not None:

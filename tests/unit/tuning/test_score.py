@@ -1,18 +1,20 @@
-"""The fidelity score `hil tune` minimises and `hil lap` reports (hil.acceptance.lap.fidelity_score):
-0 when the simulator's sensed motion is the vehicle's, 1 for a platform that does not move, and
-the weights of README "Tuning the cueing"."""
+"""The one fidelity measure (hil.perception.fidelity.headline) that `hil tune` minimises, `hil lap`
+and `hil fidelity` report and the mpc comparison prints: 0 when the simulator's sensed motion is the
+vehicle's, 1 for a platform that does not move, eta against the physical limit's bound when known,
+the lag of the best cross-correlation, and the false-cue budget."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from hil.acceptance.lap import FIDELITY_CHANNELS, FIDELITY_WEIGHTS, fidelity_channels, fidelity_score, resting_sensed
+from hil.perception.fidelity import FALSE_CUE_BUDGET, METRIC_CHANNELS, best_lag, headline, resting_sensed
 from hil.tuning.classical_baseline import params_of, with_params
 from hil.cueing.config import load_config
 from hil.telemetry.laps import load_lap
 from hil.cueing.modes import CueingMode
-from hil.acceptance.cueing_case import rest_case, sensed
-from hil.tuning.objective import workspace_used
+from hil.acceptance.cueing_case import evaluate, rest_case, sensed
+from hil.telemetry.stream import DT_S
+from hil.tuning.objective import evaluate_config, workspace_used
 
 
 @pytest.fixture(scope="module")
@@ -24,37 +26,75 @@ def braking():
 def test_perfect_cueing_scores_0_and_a_resting_platform_1(braking):
     _, veh = braking
     for platform in ("2dof", "3dof"):
-        assert fidelity_score(veh, veh, platform) == 0.0
-        assert fidelity_score(veh, resting_sensed(len(veh)), platform) == pytest.approx(1.0, abs=1e-12)
+        assert headline(veh, veh, platform)["score"] == 0.0
+        rest = headline(veh, resting_sensed(len(veh)), platform)
+        assert rest["score"] == pytest.approx(1.0, abs=1e-12) and rest["w"] == rest["w_rest"]
+        assert rest["eta_against"] == "rest" and rest["false_cues"] == 0
 
 
 def test_the_resting_reference_is_what_a_resting_platform_senses(braking):
     # the rest reference of the score is the sensed motion of the strokes held at rest (mpc_compare)
     s, veh = braking
-    ch = fidelity_channels(veh, resting_sensed(len(veh)), "3dof")
-    rest = rest_case(s, "3dof", veh)
-    for c, v in ch.items():
-        assert v["rest_rmse"] == pytest.approx(rest.scores[c]["rmse"], abs=1e-6)
+    for platform in ("2dof", "3dof"):
+        assert headline(veh, veh, platform)["w_rest"] == pytest.approx(rest_case(s, platform, veh).weighted,
+                                                                     abs=1e-12)
 
 
-def test_channels_weights_and_terms(braking):
+def test_the_score_is_1_minus_eta_and_the_bound_moves_it_as_its_formula_says(braking):
     s, veh = braking
-    sim = sensed(s, CueingMode("2dof").run(s))
-    ch = fidelity_channels(veh, sim, "2dof")
-    assert tuple(ch) == FIDELITY_CHANNELS["2dof"] == ("fx", "fz", "wy")
-    assert ch["fz"]["term"] is None                  # the braking step has no vertical motion to cue
-    want = sum(FIDELITY_WEIGHTS[c] * (0.5 * ch[c]["rmse"] / ch[c]["rest_rmse"] + 0.5 * (1 - ch[c]["corr"]))
-               for c in ("fx", "wy")) / (FIDELITY_WEIGHTS["fx"] + FIDELITY_WEIGHTS["wy"])
-    assert fidelity_score(veh, sim, "2dof") == pytest.approx(want, rel=1e-12)
-    # an anti-phase cue is worse than none: the correlation term is 2 instead of 1
+    sim = sensed(s, CueingMode("mpc").run(s))
+    h = headline(veh, sim, "3dof")
+    assert 0.0 < h["score"] < 1.0 and h["score"] == pytest.approx(h["w"] ** 2 / h["w_rest"] ** 2, rel=1e-12)
+    bound = 0.9 * h["w"]
+    hb = headline(veh, sim, "3dof", w_bound=bound)
+    assert hb["eta_against"] == "bound" and hb["w"] == h["w"]
+    assert hb["eta"] == pytest.approx((h["w_rest"] ** 2 - h["w"] ** 2) / (h["w_rest"] ** 2 - bound ** 2), rel=1e-12)
+    assert hb["eta"] > h["eta"]                                      # less is removable: a larger share of it
     flipped = resting_sensed(len(veh)) - 0.5 * (veh - resting_sensed(len(veh)))
-    assert fidelity_score(veh, flipped, "2dof") > 1.0
+    assert headline(veh, flipped, "2dof")["score"] > 1.0              # a wrong-way cue is worse than none
+
+
+def test_the_lag_is_where_the_cross_correlation_peaks():
+    rng = np.random.default_rng(4)
+    x = np.convolve(rng.normal(size=4000), np.ones(25) / 25, mode="same")
+    for k in (0, 9, -30, 70):
+        assert best_lag(x, np.roll(x, k)) == pytest.approx(k * DT_S)        # +: the simulator behind
+    assert np.isnan(best_lag(x, 0.0 * x))
+
+
+def test_the_false_cue_share_is_judged_against_its_budget(braking):
+    _, veh = braking
+    wrong = resting_sensed(len(veh)).copy()
+    moved = np.flatnonzero(veh[:, 0] != 0)
+    wrong[moved, 0] = -veh[moved, 0]                                  # fx the wrong way wherever it is felt
+    h = headline(veh, wrong, "2dof")
+    share = len(moved) * DT_S / (len(veh) * DT_S * len(METRIC_CHANNELS["2dof"]))
+    assert h["false_cue_share"] == pytest.approx(share) and h["false_cues"] >= 1
+    assert h["false_cues_within_budget"] == (share <= FALSE_CUE_BUDGET)
+    assert headline(veh, wrong, "2dof", budget=share / 2)["false_cues_within_budget"] is False
+    assert headline(veh, wrong, "2dof", budget=share)["false_cues_within_budget"] is True
 
 
 def test_nothing_to_cue_is_nan():
     s = load_lap("manoeuvre:slalom")         # lateral only: nothing the 2-DOF platform moves
     veh = sensed(s)
-    assert np.isnan(fidelity_score(veh, veh, "2dof"))
+    assert np.isnan(headline(veh, veh, "2dof")["score"])
+
+
+def test_hil_tune_hil_fidelity_and_the_mpc_comparison_score_a_run_alike(braking):
+    """The tuner's per-lap W and score are `hil fidelity`'s (hil.acceptance.fidelity.evaluate) and the
+    comparison's (hil.acceptance.cueing_case.evaluate) to 1e-9."""
+    from hil.acceptance.fidelity import evaluate as fidelity_evaluate
+    s, veh = braking
+    cfg = load_config("3dof")          # the tuned 3-DOF sets fx aside: it scores as rest on the braking step
+    tuned = evaluate_config(cfg, "3dof", [{"label": "b", "lap": "manoeuvre:braking", "duration_s": None}])
+    case = evaluate(s, CueingMode(cfg.name, cfg), "3dof", "tuned", veh)
+    fid = fidelity_evaluate(s, ("3dof",), {"3dof": CueingMode(cfg.name, cfg)})["platforms"]["3dof"]["headline"]
+    for h in (case.headline, fid):
+        assert tuned["laps"]["b"]["w"] == pytest.approx(h["w"], abs=1e-9)
+        assert tuned["laps"]["b"]["score"] == pytest.approx(h["score"], abs=1e-9)
+        assert tuned["laps"]["b"]["false_cue_share"] == pytest.approx(h["false_cue_share"], abs=1e-12)
+    assert 0.0 < case.headline["score"] < 1.0
 
 
 def test_params_round_trip_and_workspace():
