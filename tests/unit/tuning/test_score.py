@@ -108,3 +108,16 @@ def test_params_round_trip_and_workspace():
     strokes = np.column_stack([np.linspace(40, 100, 50), np.full(50, 115.0), np.linspace(115, 55, 50)])
     assert workspace_used(strokes, "2dof") == pytest.approx(60 / 120)
     assert workspace_used(strokes, "3dof") == pytest.approx(60 / 120)
+
+
+def test_hil_fidelity_judges_the_false_cue_share_against_its_budget(braking):
+    from hil.acceptance.fidelity import evaluate as fidelity_evaluate, measurements
+    s, _ = braking
+    ev = fidelity_evaluate(s, ("2dof",), {"2dof": "mpc-2dof"})
+    h = ev["platforms"]["2dof"]["headline"]
+    assert 0.0 < h["false_cue_share"] <= FALSE_CUE_BUDGET
+    share = {m.name: m for m in measurements(ev).measurements}["2dof.false_cue_share"]
+    assert share.outcome == "PASS" and share.high == FALSE_CUE_BUDGET
+    h["false_cue_budget"] = h["false_cue_share"] / 2                     # a budget the mode breaks
+    res = measurements(ev)
+    assert [m.name for m in res.failures] == ["2dof.false_cue_share"] and res.exit_code == 1
