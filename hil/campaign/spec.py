@@ -20,6 +20,7 @@ from pathlib import Path
 from plc_emulator.input_error import FileKeyError, InputError
 from plc_emulator.yaml_file import MAX_BYTES, integer_in, read_yaml, real, shown, shown_key, unknown_keys
 import hil_fixtures
+from hil.telemetry.lap_names import NAMED_LAPS
 
 KINDS = ("lap", "step", "fidelity")
 #: the command each kind runs
@@ -33,7 +34,7 @@ KIND_KEYS = {
     "fidelity": ("laps", "platforms", "repeats"),
 }
 ALL_KEYS = tuple(dict.fromkeys(COMMON_KEYS + tuple(k for keys in KIND_KEYS.values() for k in keys)))
-LAP_NAMES = ("synthetic", "dr2", "default")
+LAP_NAMES = ("synthetic", "default", *NAMED_LAPS)
 LAP_PLATFORMS = ("2dof", "3dof")
 FIDELITY_PLATFORMS = ("3dof", "6dof", "2dof")
 CONTROLLERS = ("cmax", "platform", "rig")
@@ -302,8 +303,8 @@ def _laps(r: _Reader, doc: dict, kind: str) -> list:
             raise r.error(key, "a live UDP source cannot be a campaign lap: record it to a file first")
         if lap == "default":                      # what it names here and now: dr2 when there, else synthetic
             lap = "dr2" if str(resolve_lap("default")) != "synthetic" else "synthetic"
-        if lap == "dr2" and not named_lap("dr2").exists():
-            raise r.error(key, f"'dr2': the shared telemetry is not at {named_lap('dr2')} (set HIL_TELEMETRY_DIR)")
+        if lap in NAMED_LAPS and not named_lap(lap).exists():
+            raise r.error(key, f"{lap!r}: the shared telemetry is not at {named_lap(lap)} (set HIL_TELEMETRY_DIR)")
         run_as = lap if lap in LAP_NAMES else str(r.file(key, lap))
         d = default_d
         if entry.get("duration") is not None:

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from hil.campaign.driver import (RESULT_DATABASES, CampaignRunError, _line, check_cluster_options, check_out_dir,
                                  dask_client, dir_lock)
-from hil.tuning.classical_baseline import params_of
+from hil.tuning.washout_params import params_of
 from hil.progress import ProgressBar
 from hil.tuning.front import chosen_trial
 from hil.tuning.objective import evaluate_task

@@ -4,7 +4,8 @@ Per lap: the one fidelity measure (hil.perception.fidelity.headline, as `hil fid
 and the mpc comparison report it: its score 1 - eta against a platform at rest, W, the false-cue
 share), the hard constraints on the commanded strokes (hil.acceptance.cueing_case.constraint_violations:
 Table 5-1 on every moving actuator, the 10..130 mm window, the tilt-rate thresholds) and the
-workspace used. Over the set: the mean score of the laps that have something to cue, the largest
+workspace used. Over the set: the mean score of the laps that have something to cue (weighted by each lap's
+``weight``, default 1), the largest
 workspace, the violations summed, and the false-cue share above its budget (the largest over the
 laps: a constraint like the others). Runs in a Dask worker; laps and their sensed vehicle motion are cached per process.
 """
@@ -23,7 +24,7 @@ from plc_emulator.input_error import InputError
 from hil.perception.fidelity import FALSE_CUE_BUDGET, METRIC_CHANNELS, headline
 from hil.acceptance.lap_run import head
 from hil.cueing.config import load_config
-from hil.tuning.classical_baseline import with_params
+from hil.tuning.washout_params import with_params
 from hil.telemetry.laps import load_lap
 from hil.cueing.modes import CueingMode
 from hil.acceptance.cueing_case import MOVING, STROKE_WINDOW_MM, constraint_excess, constraint_violations, sensed
@@ -66,8 +67,10 @@ def evaluate_config(cfg, platform: str, laps, false_cue_budget: float = FALSE_CU
                          for c in METRIC_CHANNELS[platform]},
             "violations": {k: v for k, v in bad.items() if v}, "violation_samples": int(sum(bad.values())),
             "excess": constraint_excess(res, platform), "workspace": workspace_used(res.stroke_mm, platform)}
-    scored = [v["score"] for v in per.values() if math.isfinite(v["score"])]
-    return {"score": float(np.mean(scored)) if scored else float("nan"),
+    weights = {lap["label"]: lap.get("weight", 1.0) for lap in laps}
+    scored = {k: v["score"] for k, v in per.items() if math.isfinite(v["score"])}
+    mean = sum(weights[k] * v for k, v in scored.items()) / sum(weights[k] for k in scored) if scored else math.nan
+    return {"score": float(mean),
             "workspace": max((v["workspace"] for v in per.values()), default=0.0),
             "violation_samples": sum(v["violation_samples"] for v in per.values()),
             "excess": float(sum(v["excess"] for v in per.values())),

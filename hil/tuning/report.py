@@ -18,7 +18,7 @@ from pathlib import Path
 
 from hil.perception.fidelity import METRIC_CHANNELS
 from hil.cueing.config import load_config
-from hil.tuning.classical_baseline import params_of, with_params, yaml_text
+from hil.tuning.washout_params import params_of, with_params, yaml_text
 from hil.tuning.front import chosen_trial, feasible, feasible_trials, pareto_front
 from hil.tuning.objective import evaluate_config
 
@@ -89,7 +89,7 @@ def build_report(spec, study, out: Path) -> dict:
     if best is not None:
         cfg = with_params(base, best.params)
         path = out / TUNED_YAML
-        path.write_text(yaml_text(spec.platform, None, _header(spec, best, start), cfg=cfg, exact=True,
+        path.write_text(yaml_text(spec.platform, _header(spec, best, start), cfg, exact=True,
                                   note=f"tuned by hil tune {spec.path.name} (study {spec.name}, trial #{best.number})"))
         again = evaluate_config(load_config(path), spec.platform, _laps(spec.training))
         summary["chosen"] = {"number": best.number, "params": best.params,

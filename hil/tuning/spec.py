@@ -19,8 +19,8 @@ from hil.campaign.spec import LAP_NAMES, _Reader
 from hil.cueing.config import WashoutConfig, load_config
 from hil.perception.fidelity import FALSE_CUE_BUDGET
 from hil.tuning.budget import DEFAULT_TRIALS, MAX_TRIALS
-from hil.tuning.classical_baseline import PARAMS, TUNABLE
-from hil.telemetry.lap_names import named_lap, resolve_lap
+from hil.tuning.washout_params import PARAMS, TUNABLE
+from hil.telemetry.lap_names import NAMED_LAPS, named_lap, resolve_lap
 from hil.telemetry.laps import load_lap
 from hil.telemetry.manoeuvres import MANOEUVRES, PREFIX
 
@@ -57,14 +57,17 @@ class LapSpec:
     label: str
     lap: str
     duration_s: float | None = None
+    weight: float = 1.0          # of the lap's score in the set's mean
 
     def argv(self) -> list[str]:
         """The LAP argument and options of `hil lap` that run this lap."""
         return [self.lap] + ([] if self.duration_s is None else ["--duration", repr(self.duration_s)])
 
     def to_dict(self) -> dict:
-        """Plain data (for a worker task and the report)."""
-        return {"label": self.label, "lap": self.lap, "duration_s": self.duration_s}
+        """Plain data (for a worker task and the report); the weight only when it is not 1 (a study
+        started before weights existed keeps its search key)."""
+        return {"label": self.label, "lap": self.lap, "duration_s": self.duration_s,
+                **({} if self.weight == 1.0 else {"weight": self.weight})}
 
 
 @dataclass(frozen=True)
@@ -154,7 +157,7 @@ def _cueing(r: _TuneReader, doc: dict) -> tuple[str, WashoutConfig]:
 
 
 def _parameters(r: _TuneReader, doc: dict, platform: str) -> tuple:
-    """{name: [low, high] or null (the default range)}; default: the box of hil.tuning.classical_baseline."""
+    """{name: [low, high] or null (the default range)}; default: the box of hil.tuning.washout_params.PARAMS."""
     v = doc.get("parameters")
     if v is None:
         return tuple((n, lo, hi) for n, lo, hi in PARAMS[platform])
@@ -183,21 +186,22 @@ def _parameters(r: _TuneReader, doc: dict, platform: str) -> tuple:
 
 
 def _laps(r: _TuneReader, doc: dict, key: str) -> list[LapSpec]:
-    """A list of laps: 'synthetic', 'dr2', 'default', 'manoeuvre:NAME', a file, or {lap, duration, name}."""
+    """A list of laps: 'synthetic', 'dr2', 'default', 'manoeuvre:NAME', a file, or {lap, duration, name,
+    weight}."""
     if key not in doc:
         raise r.error(key, f"missing: the {key} laps (synthetic, dr2, manoeuvre:NAME, files)")
     out, labels = [], {}
     for i, item in enumerate(r.items(doc, key, [])):
         k = f"{key}[{i}]"
         entry = {"lap": item} if not isinstance(item, dict) else item
-        bad = unknown_keys(entry, ("lap", "duration", "name"))
+        bad = unknown_keys(entry, ("lap", "duration", "name", "weight"))
         if bad:
-            raise r.error(f"{k}.{shown_key(bad[0])}", "unknown key (allowed: lap, duration, name)")
+            raise r.error(f"{k}.{shown_key(bad[0])}", "unknown key (allowed: lap, duration, name, weight)")
         lap = r.string(f"{k}.lap" if isinstance(item, dict) else k, entry.get("lap"))
         if lap == "default":
             lap = "dr2" if str(resolve_lap("default")) != "synthetic" else "synthetic"
-        if lap == "dr2" and not named_lap("dr2").exists():
-            raise r.error(k, f"'dr2': the shared telemetry is not at {named_lap('dr2')} (set HIL_TELEMETRY_DIR)")
+        if lap in NAMED_LAPS and not named_lap(lap).exists():
+            raise r.error(k, f"{lap!r}: the shared telemetry is not at {named_lap(lap)} (set HIL_TELEMETRY_DIR)")
         if lap.startswith(PREFIX):
             if lap[len(PREFIX):] not in MANOEUVRES:
                 raise r.error(k, f"no manoeuvre {shown(lap)} (have: {', '.join(PREFIX + m for m in MANOEUVRES)})")
@@ -222,5 +226,6 @@ def _laps(r: _TuneReader, doc: dict, key: str) -> list[LapSpec]:
         if label in labels:
             raise r.error(k, f"labelled {label!r} like {key}[{labels[label]}]: give one a different name")
         labels[label] = i
-        out.append(LapSpec(label, run_as, d))
+        weight = r.number(f"{k}.weight", entry.get("weight", 1.0), 0.0, 1e3, lo_open=True)
+        out.append(LapSpec(label, run_as, d, float(weight)))
     return out

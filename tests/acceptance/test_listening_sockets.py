@@ -105,7 +105,7 @@ def test_a_campaign_listens_on_loopback_only(repo, tmp_path):
 
 
 def test_a_tune_listens_on_loopback_only(repo, tmp_path):
-    spec = sorted((repo / "fixtures/tuning").glob("*.yaml"))[0]
+    spec = repo / "fixtures/tuning/example.yaml"        # synthetic laps: runs where the shared ones are not
     seen = _listeners_while_running(HIL + ["tune", str(spec), "--out", str(tmp_path / "t"), "--workers", "1"], repo)
     assert len(seen) >= 2, seen
     assert not _non_loopback(seen), seen

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hil.perception.fidelity import FALSE_CUE_BUDGET, METRIC_CHANNELS, best_lag, headline, resting_sensed
-from hil.tuning.classical_baseline import params_of, with_params
+from hil.tuning.washout_params import params_of, with_params
 from hil.cueing.config import load_config
 from hil.telemetry.laps import load_lap
 from hil.cueing.modes import CueingMode
@@ -121,3 +121,11 @@ def test_hil_fidelity_judges_the_false_cue_share_against_its_budget(braking):
     h["false_cue_budget"] = h["false_cue_share"] / 2                     # a budget the mode breaks
     res = measurements(ev)
     assert [m.name for m in res.failures] == ["2dof.false_cue_share"] and res.exit_code == 1
+
+
+def test_the_set_score_is_the_mean_of_the_laps_scores_by_their_weights():
+    laps = [{"label": "b", "lap": "manoeuvre:braking", "duration_s": None, "weight": 3.0},
+            {"label": "u", "lap": "manoeuvre:bumps", "duration_s": None}]
+    r = evaluate_config(load_config("2dof"), "2dof", laps)
+    b, u = r["laps"]["b"]["score"], r["laps"]["u"]["score"]
+    assert b != u and r["score"] == pytest.approx((3.0 * b + u) / 4.0, rel=1e-12)

@@ -6,7 +6,7 @@ import pytest
 
 import hil_fixtures
 from hil.cli import main
-from hil.tuning.classical_baseline import PARAMS
+from hil.tuning.washout_params import PARAMS
 from hil.tuning.spec import DEFAULT_BATCH, TuneError, load_tune
 
 EXAMPLE = hil_fixtures.path("tuning", "example.yaml")
@@ -21,6 +21,24 @@ def _file(tmp_path, text: str):
     p = tmp_path / "tune.yaml"
     p.write_text(text)
     return p
+
+
+@pytest.mark.parametrize("platform", ["3dof", "2dof"])
+def test_the_baseline_files_tune_the_shipped_baselines_box_weights_and_budget(platform, dr2_npz):
+    from hil.perception.fidelity import FALSE_CUE_BUDGET
+    from hil.telemetry.lap_names import named_lap
+    from hil.tuning.driver import start_params
+    if not named_lap("dr2-default").exists():
+        pytest.skip(f"the second DR2 run is not at {named_lap('dr2-default')}")
+    spec = load_tune(hil_fixtures.path("tuning", f"baseline-{platform}.yaml"))
+    assert spec.platform == platform and spec.parameters == PARAMS[platform]
+    assert [(x.label, x.weight) for x in spec.training] == [("dr2", 4.0)] + [
+        (f"manoeuvre:{m}", 1.0) for m in ("braking", "lane-change", "slalom", "bumps")]
+    assert [x.label for x in spec.validation] == ["dr2-default"] and spec.false_cue_budget == FALSE_CUE_BUDGET
+    assert spec.cueing == str(hil_fixtures.path("cueing", f"{platform}-tuned.yaml"))
+    start = start_params(spec)          # the shipped baseline lies inside the box: trial 0 is it, unclipped
+    from hil.tuning.washout_params import params_of
+    assert start == params_of(spec.start_config, [n for n, _, _ in spec.parameters])
 
 
 def test_the_example_loads_with_separate_training_and_validation_laps():
@@ -56,6 +74,8 @@ def test_defaults_are_the_baseline_tuners_box(tmp_path):
     (GOOD.replace("[manoeuvre:braking]", "[manoeuvre:drifting]"), "validation[0]", "no manoeuvre"),
     (GOOD.replace("validation: [manoeuvre:braking]\n", ""), "validation", "missing"),
     (GOOD.replace("duration: 20", "duration: -1"), "training[0].duration", "must be a number > 0"),
+    (GOOD.replace("duration: 20", "duration: 20, weight: 0"), "training[0].weight", "must be a number > 0"),
+    (GOOD + "false_cue_budget: 1.5\n", "false_cue_budget", "1"),
     ("- a list\n", "<file>", "must be a mapping"),
 ])
 def test_a_bad_file_is_one_line_naming_the_file_and_the_key(tmp_path, capsys, text, key, words):
