@@ -31,7 +31,7 @@ KIND_KEYS = {
     "lap": ("laps", "duration", "platforms", "cueing", "loads", "controllers", "faults", "repeats", "seed", "rig",
             "program", "cmax", "plots", "ensemble", "report"),
     "step": ("steps", "loads", "controllers", "repeats", "rig", "cmax", "plots", "ensemble", "report"),
-    "fidelity": ("laps", "platforms", "repeats"),
+    "fidelity": ("laps", "platforms", "repeats", "bound"),
 }
 ALL_KEYS = tuple(dict.fromkeys(COMMON_KEYS + tuple(k for keys in KIND_KEYS.values() for k in keys)))
 LAP_NAMES = ("synthetic", "default", *NAMED_LAPS)
@@ -553,12 +553,19 @@ def _fidelity_matrix(r: _Reader, doc: dict):
             raise r.error(key, f"must be platforms from {', '.join(FIDELITY_PLATFORMS)} (a comma list as "
                           f"--platforms, each once), got {shown(v)}")
         platforms.append((",".join(names), ",".join(names)))
+    bound = doc.get("bound", False)
+    if not isinstance(bound, bool):
+        raise r.error("bound", f"must be true or false (hil fidelity --bound: each platform's physical limit), "
+                      f"got {shown(bound)}")
+    if bound and any("6dof" in p.split(",") for p, _ in platforms):
+        raise r.error("bound", "the physical limit is of the 3dof and 2dof platforms: leave 6dof out of platforms")
     axes = [("lap", laps), ("platforms", platforms), ("repeat", _repeats(r, doc, False))]
 
     def row(combo) -> Cell:
         (lap_l, lap), (pl_l, plats), (re_l, (repeat, _)) = combo
-        params = {"kind": "fidelity", "lap": lap["lap"], "platforms": plats, "repeat": repeat}
-        argv = ["fidelity", lap["run_as"], "--platforms", plats]
+        params = {"kind": "fidelity", "lap": lap["lap"], "platforms": plats, "repeat": repeat,
+                  **({"bound": True} if bound else {})}
+        argv = ["fidelity", lap["run_as"], "--platforms", plats] + (["--bound"] if bound else [])
         labels = dict(zip((a for a, _ in axes), (lap_l, pl_l, re_l)))
         return Cell(cell_id(params), "fidelity", params, labels, tuple(argv))
     return axes, row

@@ -29,6 +29,7 @@ from hil.campaign.driver import (RESULT_DATABASES, CampaignRunError, _line, chec
 from hil.tuning.washout_params import params_of
 from hil.progress import ProgressBar
 from hil.tuning.front import chosen_trial
+from hil.tuning.lap_bounds import lap_bounds
 from hil.tuning.objective import evaluate_task
 
 DB_NAME = RESULT_DATABASES["hil tune"]
@@ -118,10 +119,10 @@ def mark_interrupted(study, numbers=None) -> int:
     return n
 
 
-def task_of(spec, params: dict, laps, number=None) -> dict:
-    """What a worker gets: plain data."""
+def task_of(spec, params: dict, laps, number=None, bounds: dict | None = None) -> dict:
+    """What a worker gets: plain data (``bounds``: hil.tuning.lap_bounds' W_bound per lap, or None)."""
     return {"number": number, "cueing": spec.cueing, "platform": spec.platform, "params": dict(params),
-            "laps": [x.to_dict() for x in laps], "false_cue_budget": spec.false_cue_budget}
+            "laps": [x.to_dict() for x in laps], "false_cue_budget": spec.false_cue_budget, "bounds": bounds}
 
 
 def run_tune(spec, out_dir, scheduler: str | None = None, workers: int | None = None, *, stream=None,
@@ -138,6 +139,11 @@ def run_tune(spec, out_dir, scheduler: str | None = None, workers: int | None = 
         res.interrupted = mark_interrupted(study)
         if not study.trials:
             study.enqueue_trial(start_params(spec), user_attrs={"role": "start"})
+        try:
+            bounds = lap_bounds(spec, out, say=lambda line: (stream.write(f"tune {spec.name}: {line}\n"),
+                                                              stream.flush()))
+        except ValueError as exc:
+            raise TuneRunError(f"{spec.path}: against: bound: {exc}") from None
         res.trials = counted(study)
         stream.write(f"tune {spec.name}: {res.trials} of {spec.trials} trials in {out / DB_NAME}"
                      + (f"; {res.interrupted} left running by a killed driver marked interrupted" if res.interrupted
@@ -149,7 +155,7 @@ def run_tune(spec, out_dir, scheduler: str | None = None, workers: int | None = 
                 res.cluster_start_s = time.monotonic() - t_start
                 res.workers = sum((w.get("nthreads") or 1) for w in client.scheduler_info().get("workers", {}).values())
                 try:
-                    _run(client, spec, study, res, stream, evaluate, poll_s, out)
+                    _run(client, spec, study, res, stream, evaluate, poll_s, out, bounds)
                 except KeyboardInterrupt:
                     res.end_state = "interrupted"
                     res.interrupted += mark_interrupted(study)
@@ -157,7 +163,8 @@ def run_tune(spec, out_dir, scheduler: str | None = None, workers: int | None = 
     return res
 
 
-def _run(client, spec, study, res: TuneSession, stream, evaluate, poll_s: float, out: Path) -> None:
+def _run(client, spec, study, res: TuneSession, stream, evaluate, poll_s: float, out: Path,
+         bounds: dict | None) -> None:
     from distributed import as_completed
     dist = distributions(spec)
     token = hashlib.sha256(f"{out.resolve()}\0{time.time()}".encode()).hexdigest()[:8]
@@ -166,7 +173,7 @@ def _run(client, spec, study, res: TuneSession, stream, evaluate, poll_s: float,
         bar.update(done)
         while done < spec.trials:
             trials = [study.ask(dist) for _ in range(min(spec.batch, spec.trials - done))]
-            futures = {client.submit(evaluate, task_of(spec, t.params, spec.training, t.number),
+            futures = {client.submit(evaluate, task_of(spec, t.params, spec.training, t.number, bounds),
                                      key=f"hil-trial-{spec.name}-{t.number}-{token}", pure=False): t for t in trials}
             for f in as_completed(list(futures)):
                 trial = futures.pop(f)

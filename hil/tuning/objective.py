@@ -51,8 +51,11 @@ def workspace_used(stroke_mm: np.ndarray, platform: str) -> float:
     return float(np.max(np.ptp(s, axis=0)) / (hi - lo)) if len(s) else 0.0
 
 
-def evaluate_config(cfg, platform: str, laps, false_cue_budget: float = FALSE_CUE_BUDGET) -> dict:
-    """Score ``cfg`` (a WashoutConfig) on ``laps`` (dicts: label, lap, duration_s): per lap and over the set."""
+def evaluate_config(cfg, platform: str, laps, false_cue_budget: float = FALSE_CUE_BUDGET,
+                    bounds: dict | None = None) -> dict:
+    """Score ``cfg`` (a WashoutConfig) on ``laps`` (dicts: label, lap, duration_s): per lap and over the
+    set; ``bounds`` ({label: W_bound}, hil.tuning.lap_bounds) makes each lap's eta and score against
+    its physical limit's lower bound instead of a platform at rest."""
     mode = CueingMode(cfg.name, cfg)
     per = {}
     for lap in laps:
@@ -60,9 +63,10 @@ def evaluate_config(cfg, platform: str, laps, false_cue_budget: float = FALSE_CU
         res = mode.run(stream)
         sim = sensed(stream, res)
         bad = constraint_violations(res, platform)
-        h = headline(veh, sim, platform, budget=false_cue_budget)
+        h = headline(veh, sim, platform, w_bound=(bounds or {}).get(lap["label"]), budget=false_cue_budget)
         per[lap["label"]] = {
-            "score": h["score"], "w": h["w"], "w_rest": h["w_rest"], "false_cue_share": h["false_cue_share"],
+            "score": h["score"], "w": h["w"], "w_rest": h["w_rest"], "w_bound": h["w_bound"], "eta": h["eta"],
+            "false_cue_share": h["false_cue_share"],
             "channels": {c: {k: h["channels"][c][k] for k in ("rmse", "corr", "lag_s", "false_cues")}
                          for c in METRIC_CHANNELS[platform]},
             "violations": {k: v for k, v in bad.items() if v}, "violation_samples": int(sum(bad.values())),
@@ -86,7 +90,7 @@ def evaluate_task(task: dict) -> dict:
     try:
         cfg = with_params(_base(task["cueing"]), task["params"])
         out.update(evaluate_config(cfg, task["platform"], task["laps"],
-                                   task.get("false_cue_budget", FALSE_CUE_BUDGET)))
+                                   task.get("false_cue_budget", FALSE_CUE_BUDGET), task.get("bounds")))
         if not math.isfinite(out["score"]):
             out["error"] = "no lap of the set has anything this platform can cue"
     except InputError as exc:

@@ -20,6 +20,7 @@ from hil.perception.fidelity import METRIC_CHANNELS
 from hil.cueing.config import load_config
 from hil.tuning.washout_params import params_of, with_params, yaml_text
 from hil.tuning.front import chosen_trial, feasible, feasible_trials, pareto_front
+from hil.tuning.lap_bounds import lap_bounds
 from hil.tuning.objective import evaluate_config
 
 TUNED_YAML = "tuned.yaml"
@@ -32,7 +33,8 @@ def _brief(ev: dict) -> dict:
     """An evaluation without the per-channel details."""
     return {"score": ev["score"], "workspace": ev["workspace"], "violation_samples": ev["violation_samples"],
             "false_cues_over": ev.get("false_cues_over", 0.0),
-            "laps": {k: {"score": v["score"], "w": v.get("w"), "w_rest": v.get("w_rest"),
+            "laps": {k: {"score": v["score"], "w": v.get("w"), "w_rest": v.get("w_rest"), "w_bound": v.get("w_bound"),
+                         "eta": v.get("eta"),
                          "false_cue_share": v.get("false_cue_share"), "workspace": v["workspace"],
                          "violation_samples": v["violation_samples"], "violations": v["violations"]}
                      for k, v in ev["laps"].items()}}
@@ -54,11 +56,13 @@ def build_report(spec, study, out: Path) -> dict:
     from optuna.trial import TrialState
     out = Path(out)
     base = spec.start_config
+    bounds = lap_bounds(spec, out)
+
+    def scored(cfg, laps) -> dict:
+        return evaluate_config(cfg, spec.platform, _laps(laps), spec.false_cue_budget, bounds)
     start = {"params": params_of(base, [n for n, _, _ in spec.parameters])}
-    start["training"] = _cached(study, "start:training",
-                                lambda: _brief(evaluate_config(base, spec.platform, _laps(spec.training))))
-    start["validation"] = _cached(study, "start:validation",
-                                  lambda: _brief(evaluate_config(base, spec.platform, _laps(spec.validation))))
+    start["training"] = _cached(study, "start:training", lambda: _brief(scored(base, spec.training)))
+    start["validation"] = _cached(study, "start:validation", lambda: _brief(scored(base, spec.validation)))
     trials = study.get_trials(deepcopy=False)
     states = {s: sum(1 for t in trials if t.state == s) for s in (TrialState.COMPLETE, TrialState.FAIL)}
     ok = feasible_trials(study)
@@ -67,8 +71,7 @@ def build_report(spec, study, out: Path) -> dict:
 
     def validation(t) -> dict:
         cfg = with_params(base, t.params)
-        return _cached(study, f"validation:{t.number}",
-                       lambda: _brief(evaluate_config(cfg, spec.platform, _laps(spec.validation))))
+        return _cached(study, f"validation:{t.number}", lambda: _brief(scored(cfg, spec.validation)))
 
     summary = {
         "study": spec.name, "file": str(spec.path), "file_sha256": spec.sha256, "platform": spec.platform,
@@ -78,7 +81,8 @@ def build_report(spec, study, out: Path) -> dict:
                    "failed": sum(1 for t in trials
                                  if t.state == TrialState.FAIL and not t.user_attrs.get("interrupted")),
                    "interrupted": sum(1 for t in trials if t.user_attrs.get("interrupted"))},
-        "score": {"channels": list(METRIC_CHANNELS[spec.platform]), "false_cue_budget": spec.false_cue_budget},
+        "score": {"channels": list(METRIC_CHANNELS[spec.platform]), "false_cue_budget": spec.false_cue_budget,
+                  "against": spec.against, "w_bound": bounds},
         "start": start, "chosen": None,
         "pareto": [{"number": t.number, "score": t.values[0], "workspace": t.values[1],
                     "validation_score": validation(t)["score"] if i < MAX_FRONT_VALIDATED else None,
@@ -91,7 +95,7 @@ def build_report(spec, study, out: Path) -> dict:
         path = out / TUNED_YAML
         path.write_text(yaml_text(spec.platform, _header(spec, best, start), cfg, exact=True,
                                   note=f"tuned by hil tune {spec.path.name} (study {spec.name}, trial #{best.number})"))
-        again = evaluate_config(load_config(path), spec.platform, _laps(spec.training))
+        again = scored(load_config(path), spec.training)
         summary["chosen"] = {"number": best.number, "params": best.params,
                              "training": {"score": best.values[0], "workspace": best.values[1],
                                           "violation_samples": best.user_attrs.get("violation_samples"),
@@ -113,7 +117,9 @@ def _header(spec, best, start) -> list[str]:
             f" sampler seed {spec.seed}),",
             f"starting from {spec.cueing}: training fidelity score {best.values[0]:.6f} (start "
             f"{start['training']['score']:.6f}), workspace used {best.values[1]:.4f} of the 10..130 mm window.",
-            "Fidelity score: 1 - eta against a platform at rest, W^2 / W_rest^2 (hil.perception.fidelity.headline; "
+            "Fidelity score: 1 - eta against "
+            + ("a platform at rest, W^2 / W_rest^2" if spec.against == "rest" else "the physical limit's lower bound")
+            + " (hil.perception.fidelity.headline; "
             "0 perfect, 1 no better than rest); hard constraints and the false-cue budget met on every training lap.",
             "Training laps: " + ", ".join(x.label for x in spec.training) + "; validation laps: "
             + ", ".join(x.label for x in spec.validation) + "."]
@@ -143,6 +149,11 @@ def worse_on_validation(s: dict) -> bool:
     return a is not None and b is not None and a > b
 
 
+def _bounds(b) -> str:
+    """The laps' lower bounds as a reader writes them."""
+    return ", ".join(f"{k} {v:.4f}" for k, v in b.items()) if isinstance(b, dict) else "-"
+
+
 def render_markdown(s: dict) -> str:
     """report.md: the start and chosen configurations' scores, the Pareto front, the parameters."""
     st, ch = s["start"], s["chosen"]
@@ -151,8 +162,11 @@ def render_markdown(s: dict) -> str:
              f"trials: {s['trials']['complete']} complete ({s['trials']['feasible']} feasible), "
              f"{s['trials']['failed']} failed, "
              f"{s['trials']['interrupted']} interrupted, budget {s['trials']['budget']}.", "",
-             "Fidelity score (lower is better; 0 perfect, 1 no better than a platform at rest): 1 - eta against rest, "
-             "W^2 / W_rest^2, W the sensed RMSE in perception-threshold units over the channels "
+             "Fidelity score (lower is better; 0 perfect, 1 no better than a platform at rest): "
+             + ("1 - eta against rest, W^2 / W_rest^2" if s["score"].get("against", "rest") == "rest" else
+                "1 - eta against the physical limit's lower bound, (W^2 - W_bound^2) / (W_rest^2 - W_bound^2) "
+                f"(W_bound per lap: {_bounds(s['score'].get('w_bound'))})")
+             + ", W the sensed RMSE in perception-threshold units over the channels "
              f"{', '.join(s['score']['channels'])} (hil.perception.fidelity.headline, what `hil fidelity`, `hil lap` "
              "and the mpc comparison report); a constraint with the hard ones: the false-cue share at most "
              f"{s['score']['false_cue_budget']:g} on every lap.", "",

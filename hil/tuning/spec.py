@@ -25,7 +25,10 @@ from hil.telemetry.laps import load_lap
 from hil.telemetry.manoeuvres import MANOEUVRES, PREFIX
 
 KEYS = ("name", "description", "cueing", "platform", "parameters", "training", "validation", "trials", "batch",
-        "seed", "startup_trials", "false_cue_budget")
+        "seed", "startup_trials", "false_cue_budget", "against")
+#: what a lap's score reads against (hil.perception.fidelity.headline): a platform at rest, or the
+#: physical limit's lower bound (hil.cueing.physical_limit.lower_bound, computed once per lap and DIR)
+AGAINST = ("rest", "bound")
 PLATFORMS = ("2dof", "3dof")
 MAX_BATCH = 64
 MAX_SEED = 2**31 - 1
@@ -88,6 +91,7 @@ class TuneSpec:
     startup_trials: int
     sha256: str
     false_cue_budget: float = FALSE_CUE_BUDGET   # the false-cue share a trial may have on any lap
+    against: str = "rest"                        # AGAINST: what eta, and so the score, is against
 
     @property
     def start_config(self) -> WashoutConfig:
@@ -101,6 +105,8 @@ class TuneSpec:
                "training": [x.to_dict() for x in self.training], "validation": [x.to_dict() for x in self.validation]}
         if self.false_cue_budget != FALSE_CUE_BUDGET:
             doc["false_cue_budget"] = self.false_cue_budget
+        if self.against != "rest":
+            doc["against"] = self.against
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -134,9 +140,10 @@ def load_tune(path: str | Path) -> TuneSpec:
     seed = r.integer("seed", doc.get("seed", DEFAULT_SEED), 0, MAX_SEED)
     startup = r.integer("startup_trials", doc.get("startup_trials", DEFAULT_STARTUP), 0, MAX_TRIALS)
     budget = r.number("false_cue_budget", doc.get("false_cue_budget", FALSE_CUE_BUDGET), 0.0, 1.0)
+    against = r.string("against", doc.get("against", "rest"), AGAINST)
     raw = path.read_bytes()
     return TuneSpec(path, name, description, cueing, platform, parameters, tuple(training), tuple(validation),
-                    trials, batch, seed, startup, hashlib.sha256(raw).hexdigest(), budget)
+                    trials, batch, seed, startup, hashlib.sha256(raw).hexdigest(), budget, against)
 
 
 def _cueing(r: _TuneReader, doc: dict) -> tuple[str, WashoutConfig]:

@@ -78,6 +78,14 @@ def test_step_and_fidelity_campaigns(tmp_path):
                              "f.yaml"))
     assert [c.argv for c in f.cells] == [("fidelity", "synthetic", "--platforms", "3dof,2dof"),
                                          ("fidelity", "synthetic", "--platforms", "6dof")]
+    # the physical limit as a column of a fidelity campaign (issue 22): --bound on every cell, other ids
+    b = load_campaign(_write(tmp_path, "kind: fidelity\nlaps: [synthetic]\nplatforms: ['3dof,2dof']\nbound: true\n",
+                             "b.yaml"))
+    assert b.cells[0].argv == ("fidelity", "synthetic", "--platforms", "3dof,2dof", "--bound")
+    assert b.cells[0].id != f.cells[0].id
+    for text, words in (("bound: yes please\n", "must be true or false"), ("platforms: [6dof]\nbound: true\n", "6dof")):
+        with pytest.raises(CampaignError, match=words):
+            load_campaign(_write(tmp_path, "kind: fidelity\nlaps: [synthetic]\n" + text, "x.yaml"))
 
 
 def test_cmax_settings_are_an_axis_of_hil_lap_and_step_test_command_lines(tmp_path):
