@@ -79,7 +79,8 @@ def evaluate(stream: Stream, platforms=PLATFORMS, cueing: dict | None = None) ->
 
 
 def measurements(ev: dict, meta: dict | None = None):
-    """The verdict: Table 5-1 maxima (limited) for rig platforms, fidelity scores (informational)."""
+    """The verdict: Table 5-1 maxima (limited) for rig platforms and the false-cue share (limited by
+    hil.perception.fidelity.FALSE_CUE_BUDGET); the other fidelity scores informational."""
     from hil.acceptance.measurement import TestResult
     res = TestResult("vestibular fidelity", metadata=dict(meta or {}))
     src = (f"{T51.SOURCE}: actuator position {T51.POSITION_M:g} m, velocity {T51.VELOCITY_M_S:g} m/s, "
@@ -95,7 +96,8 @@ def measurements(ev: dict, meta: dict | None = None):
             res.measure(f"{name}.{c}.corr", s["corr"], "1", informational=True)
             res.measure(f"{name}.{c}.lag_s", s["lag_s"], "s", informational=True,
                         description=f"lag of the best cross-correlation within +-{LAG_SEARCH_S:g} s (+: the "
-                                    "simulator behind the vehicle; NaN: a channel without motion)")
+                                    "simulator behind the vehicle; NaN: a channel without motion, or no peak "
+                                    "inside the search)")
             res.measure(f"{name}.{c}.false_cues", s["false_cues"], "count", informational=True)
             res.measure(f"{name}.{c}.sensed_s", s["sensed_s"], "s", informational=True,
                         description="time the simulator's cue is above the perception threshold (Tables 4-1, 4-2)")

@@ -189,9 +189,12 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("fidelity", help="vestibular fidelity of 3dof / 6dof / 2dof on a lap",
                               formatter_class=fmt, description=(
                                   "Sensed vehicle vs sensed simulator (canal + otolith models, seed 4.1) per "
-                                  "channel: RMSE, correlation, false cues; Table 5-1 maxima per actuator. "
-                                  "Writes report.json and one PNG per channel.\n"
-                                  "Exit: 0 PASS, 1 FAIL (a Table 5-1 limit broken), 2 bad input."))
+                                  "channel: RMSE, correlation, the lag of the best cross-correlation, false cues; "
+                                  "per platform W (sensed RMSE in perception-threshold units), eta and the score "
+                                  "`hil tune` minimises (hil.perception.fidelity.headline); Table 5-1 maxima per "
+                                  "actuator. Writes report.json and one PNG per channel.\n"
+                                  "Exit: 0 PASS, 1 FAIL (a Table 5-1 limit broken, or a false-cue share over its "
+                                  "budget of 0.05), 2 bad input."))
     p.add_argument("lap", metavar="LAP", help=LAP_HELP)
     p.add_argument("--platforms", default=None, metavar="P[,P...]",
                    help="comma list of 3dof, 6dof, 2dof (default: the platforms the --cueing modes cue, "

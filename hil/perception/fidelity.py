@@ -29,8 +29,9 @@ METRIC_CHANNELS = {"3dof": ("fx", "fy", "fz", "wx", "wy"), "2dof": ("fx", "fz", 
 ALL_CHANNELS = tuple(c for c, _ in CHANNELS)
 #: the lag of the best cross-correlation is searched within +-LAG_SEARCH_S
 LAG_SEARCH_S = 2.0
-#: the false-cue share a mode may have (a chosen value, README "Reconstructions": a wrong-way cue in at
-#: most one in twenty moments of each channel; on DR2 3-DOF the tuned classical has 2.9 %, mpc held 7.3 %)
+#: the false-cue share a mode may have (a chosen value, README "Reconstructions": wrong-way cues in at
+#: most one in twenty moments, pooled over the platform's channels; on DR2 3-DOF the tuned classical
+#: has 2.9 %, mpc held 7.3 %)
 FALSE_CUE_BUDGET = 0.05
 
 
@@ -51,14 +52,16 @@ def scores(veh: np.ndarray, sim: np.ndarray, veh_raw: np.ndarray) -> dict:
 
 
 def best_lag(veh: np.ndarray, sim: np.ndarray) -> float:
-    """The lag [s] (+: the simulator behind the vehicle) within +-LAG_SEARCH_S at which their
-    correlation (each mean-removed, over the overlap) is largest; NaN where either is constant."""
+    """The lag [s] (+: the simulator behind the vehicle) within +-LAG_SEARCH_S (at most a quarter of
+    the samples, so every overlap is three quarters of the lap) at which their correlation (each
+    mean-removed, over the overlap) is largest; NaN where either is constant or where the largest
+    is at the edge of the search (no peak within it)."""
     veh, sim = np.asarray(veh, float), np.asarray(sim, float)
-    if len(veh) < 2 or np.std(veh) == 0 or np.std(sim) == 0:
+    n = len(veh)
+    m = min(int(round(LAG_SEARCH_S / DT_S)), n // 4)
+    if m < 1 or np.ptp(veh) == 0 or np.ptp(sim) == 0:
         return float("nan")
     a, b = veh - veh.mean(), sim - sim.mean()
-    n = len(a)
-    m = min(int(round(LAG_SEARCH_S / DT_S)), n - 1)
     size = 1 << int(np.ceil(np.log2(2 * n)))
     full = np.fft.irfft(np.conj(np.fft.rfft(a, size)) * np.fft.rfft(b, size), size)   # full[k] = sum a[i] b[i+k]
     lags = np.arange(-m, m + 1)
@@ -70,7 +73,7 @@ def best_lag(veh: np.ndarray, sim: np.ndarray) -> float:
     den = np.sqrt(ea * eb)
     corr = np.where(den > 0, cross / np.where(den > 0, den, 1.0), -np.inf)
     at = int(lags[int(np.argmax(corr))])
-    return float(at * DT_S)
+    return float("nan") if abs(at) == m else float(at * DT_S)
 
 
 def weighted_rmse(channel_scores: dict, channels) -> float:
@@ -83,7 +86,7 @@ def removed_share(w: float, w_rest: float, w_bound: float) -> float:
     removes, of what the physical limit says any mode could remove: (W_rest^2 - W^2) / (W_rest^2 -
     W_bound^2), W_bound the lower bound of hil.cueing.physical_limit (NaN when nothing is removable)."""
     room = w_rest ** 2 - w_bound ** 2
-    return float((w_rest ** 2 - w ** 2) / room) if room > 0 else float("nan")
+    return float((w_rest ** 2 - w ** 2) / room) if room > 1e-12 * max(w_rest ** 2, 1.0) else float("nan")
 
 
 def resting_sensed(n: int) -> np.ndarray:
@@ -105,7 +108,8 @@ def headline(veh: np.ndarray, sim: np.ndarray, platform: str, w_bound: float | N
     lap_s = len(veh) * DT_S * len(channels)
     share = sum(ch[c]["false_cue_s"] for c in channels) / lap_s if lap_s > 0 else 0.0
     return {"channels": ch, "w": w, "w6": weighted_rmse(ch, ALL_CHANNELS), "w_rest": w_rest, "w_bound": w_bound,
-            "eta": eta, "eta_against": "rest" if w_bound is None else "bound", "score": 1.0 - eta,
+            "eta": eta, "eta_against": "rest" if w_bound is None else "bound" if np.isfinite(w_bound) else
+            "bound (not converged: NaN)", "score": 1.0 - eta,
             "false_cues": int(sum(ch[c]["false_cues"] for c in channels)), "false_cue_share": float(share),
             "false_cue_budget": budget, "false_cues_within_budget": bool(share <= budget)}
 

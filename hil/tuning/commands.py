@@ -50,9 +50,11 @@ def register(sub) -> None:
         "cut-offs and damping, tilt-rate limit; the file names them and their ranges) for the best vestibular "
         "fidelity score on the training laps, with the workspace used as a second objective, subject to the hard "
         "constraints on the commanded strokes of every moving actuator: Table 5-1 (0.1 m, 0.2 m/s, 2 m/s^2), the "
-        "10..130 mm window and the tilt-rate thresholds. The fidelity score (0 perfect, 1 a platform at rest) is "
-        "the weighted per-channel RMSE and correlation of sensed vehicle against sensed simulator that `hil lap` "
-        "reports as cueing.fidelity_score (README 'Tuning the cueing').\n\n"
+        "10..130 mm window and the tilt-rate thresholds, and the false-cue budget (the file's false_cue_budget, "
+        "default 0.05). The fidelity score is the one `hil fidelity`, `hil lap` (cueing.fidelity_score) and the mpc "
+        "comparison report, 1 - eta of sensed simulator against sensed vehicle: W^2 / W_rest^2 against a platform "
+        "at rest (0 perfect, 1 no better than rest), or against each lap's physical-limit lower bound with "
+        "`against: bound` (README 'Tuning the cueing').\n\n"
         "The Optuna study lives in DIR/tune.sqlite: started again with the same file and DIR it continues up to "
         "the file's `trials` (finished trials are not run again; one left running by a killed driver is marked "
         "failed and replaced). Trials are evaluated in batches on Dask: an embedded local cluster (one worker "
@@ -62,7 +64,8 @@ def register(sub) -> None:
         "Exit: 0 the budget done and a feasible configuration written, 1 none feasible or interrupted, "
         "2 bad input.")
     p.add_argument("tune", metavar="TUNE.yaml", type=hil_fixtures.tuning,
-                   help="the tuning file (docs/tuning.md), or a shipped one by name (example, poor-2dof)")
+                   help="the tuning file (docs/tuning.md), or a shipped one by name (example, baseline-3dof, "
+                        "baseline-2dof)")
     p.add_argument("--out", required=True, metavar="DIR", help="the study and the report: tune.sqlite, tuned.yaml, ...")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running Dask scheduler, e.g. tcp://host:8786 (its workers need this package and the "

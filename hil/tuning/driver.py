@@ -135,15 +135,15 @@ def run_tune(spec, out_dir, scheduler: str | None = None, workers: int | None = 
     t0 = time.monotonic()
     res = TuneSession()
     with dir_lock(out, LOCK_FILE, "hil tune"):
-        study = open_study(spec, out)
-        res.interrupted = mark_interrupted(study)
-        if not study.trials:
-            study.enqueue_trial(start_params(spec), user_attrs={"role": "start"})
-        try:
+        try:             # before the study: a bound that cannot be had leaves DIR free for against: rest
             bounds = lap_bounds(spec, out, say=lambda line: (stream.write(f"tune {spec.name}: {line}\n"),
                                                               stream.flush()))
         except ValueError as exc:
             raise TuneRunError(f"{spec.path}: against: bound: {exc}") from None
+        study = open_study(spec, out)
+        res.interrupted = mark_interrupted(study)
+        if not study.trials:
+            study.enqueue_trial(start_params(spec), user_attrs={"role": "start"})
         res.trials = counted(study)
         stream.write(f"tune {spec.name}: {res.trials} of {spec.trials} trials in {out / DB_NAME}"
                      + (f"; {res.interrupted} left running by a killed driver marked interrupted" if res.interrupted
@@ -173,7 +173,8 @@ def _run(client, spec, study, res: TuneSession, stream, evaluate, poll_s: float,
         bar.update(done)
         while done < spec.trials:
             trials = [study.ask(dist) for _ in range(min(spec.batch, spec.trials - done))]
-            futures = {client.submit(evaluate, task_of(spec, t.params, spec.training, t.number, bounds),
+            futures = {client.submit(evaluate, task_of(spec, t.params, spec.training, t.number,
+                                                       None if bounds is None else bounds["training"]),
                                      key=f"hil-trial-{spec.name}-{t.number}-{token}", pure=False): t for t in trials}
             for f in as_completed(list(futures)):
                 trial = futures.pop(f)

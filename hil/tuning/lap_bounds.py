@@ -14,14 +14,21 @@ BOUNDS_FILE = "bounds.json"
 
 
 def _key(spec, lap) -> str:
-    """What a stored bound was computed for: the platform and the lap as run (label, file, duration)."""
-    return json.dumps([spec.platform, lap.label, lap.lap, lap.duration_s])
+    """What a stored bound was computed for: the platform and the lap as run (label, file, its size and
+    modification time, duration)."""
+    try:
+        st = Path(lap.lap).stat()
+        stamp = [st.st_size, st.st_mtime_ns]
+    except OSError:                       # a named lap (synthetic, manoeuvre:NAME) or the shared one
+        stamp = None
+    return json.dumps([spec.platform, lap.label, lap.lap, stamp, lap.duration_s])
 
 
 def lap_bounds(spec, out: Path, say=None) -> dict | None:
-    """{lap label: W_bound} of the training and validation laps when ``spec.against`` is "bound" (None
-    otherwise), read from DIR/bounds.json or solved now and added to it; ``say(line)`` reports each
-    solve. ValueError names a lap whose bound did not converge."""
+    """{"training": {label: W_bound}, "validation": {label: W_bound}} of the laps when ``spec.against``
+    is "bound" (None otherwise; per list, as a label is unique only within its list), read from
+    DIR/bounds.json or solved now and added to it; ``say(line)`` reports each solve. ValueError names a
+    lap whose bound did not converge."""
     if spec.against != "bound":
         return None
     from hil.cueing.physical_limit import lower_bound
@@ -32,8 +39,8 @@ def lap_bounds(spec, out: Path, say=None) -> dict | None:
     except (OSError, ValueError):
         stored = {}
     stored = stored if isinstance(stored, dict) else {}
-    bounds, changed = {}, False
-    for lap in (*spec.training, *spec.validation):
+    bounds, changed = {"training": {}, "validation": {}}, False
+    for which, lap in [("training", x) for x in spec.training] + [("validation", x) for x in spec.validation]:
         key = _key(spec, lap)
         if not isinstance(stored.get(key), dict) or not isinstance(stored[key].get("w_bound"), float):
             t0 = time.perf_counter()
@@ -47,7 +54,7 @@ def lap_bounds(spec, out: Path, say=None) -> dict | None:
             if say:
                 say(f"lower bound of {lap.label} ({spec.platform}): W_bound {w:.4f} "
                     f"({stored[key]['seconds']:.1f} s, {stats['status']})")
-        bounds[lap.label] = stored[key]["w_bound"]
+        bounds[which][lap.label] = stored[key]["w_bound"]
     if changed:
         path.write_text(json.dumps(stored, indent=1) + "\n")
     return bounds

@@ -58,11 +58,12 @@ def build_report(spec, study, out: Path) -> dict:
     base = spec.start_config
     bounds = lap_bounds(spec, out)
 
-    def scored(cfg, laps) -> dict:
-        return evaluate_config(cfg, spec.platform, _laps(laps), spec.false_cue_budget, bounds)
+    def scored(cfg, which: str) -> dict:
+        return evaluate_config(cfg, spec.platform, _laps(getattr(spec, which)), spec.false_cue_budget,
+                               None if bounds is None else bounds[which])
     start = {"params": params_of(base, [n for n, _, _ in spec.parameters])}
-    start["training"] = _cached(study, "start:training", lambda: _brief(scored(base, spec.training)))
-    start["validation"] = _cached(study, "start:validation", lambda: _brief(scored(base, spec.validation)))
+    start["training"] = _cached(study, "start:training", lambda: _brief(scored(base, "training")))
+    start["validation"] = _cached(study, "start:validation", lambda: _brief(scored(base, "validation")))
     trials = study.get_trials(deepcopy=False)
     states = {s: sum(1 for t in trials if t.state == s) for s in (TrialState.COMPLETE, TrialState.FAIL)}
     ok = feasible_trials(study)
@@ -71,7 +72,7 @@ def build_report(spec, study, out: Path) -> dict:
 
     def validation(t) -> dict:
         cfg = with_params(base, t.params)
-        return _cached(study, f"validation:{t.number}", lambda: _brief(scored(cfg, spec.validation)))
+        return _cached(study, f"validation:{t.number}", lambda: _brief(scored(cfg, "validation")))
 
     summary = {
         "study": spec.name, "file": str(spec.path), "file_sha256": spec.sha256, "platform": spec.platform,
@@ -95,7 +96,7 @@ def build_report(spec, study, out: Path) -> dict:
         path = out / TUNED_YAML
         path.write_text(yaml_text(spec.platform, _header(spec, best, start), cfg, exact=True,
                                   note=f"tuned by hil tune {spec.path.name} (study {spec.name}, trial #{best.number})"))
-        again = scored(load_config(path), spec.training)
+        again = scored(load_config(path), "training")
         summary["chosen"] = {"number": best.number, "params": best.params,
                              "training": {"score": best.values[0], "workspace": best.values[1],
                                           "violation_samples": best.user_attrs.get("violation_samples"),
@@ -151,7 +152,9 @@ def worse_on_validation(s: dict) -> bool:
 
 def _bounds(b) -> str:
     """The laps' lower bounds as a reader writes them."""
-    return ", ".join(f"{k} {v:.4f}" for k, v in b.items()) if isinstance(b, dict) else "-"
+    if not isinstance(b, dict):
+        return "-"
+    return "; ".join(f"{which} " + ", ".join(f"{k} {v:.4f}" for k, v in laps.items()) for which, laps in b.items())
 
 
 def render_markdown(s: dict) -> str:

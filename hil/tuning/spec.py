@@ -29,6 +29,9 @@ KEYS = ("name", "description", "cueing", "platform", "parameters", "training", "
 #: what a lap's score reads against (hil.perception.fidelity.headline): a platform at rest, or the
 #: physical limit's lower bound (hil.cueing.physical_limit.lower_bound, computed once per lap and DIR)
 AGAINST = ("rest", "bound")
+#: the score's definition in the search key: a DIR tuned with an earlier score (the RMSE + correlation
+#: mean before hil.perception.fidelity.headline) is refused, not mixed with this one
+SCORE = "headline/1"
 PLATFORMS = ("2dof", "3dof")
 MAX_BATCH = 64
 MAX_SEED = 2**31 - 1
@@ -67,8 +70,7 @@ class LapSpec:
         return [self.lap] + ([] if self.duration_s is None else ["--duration", repr(self.duration_s)])
 
     def to_dict(self) -> dict:
-        """Plain data (for a worker task and the report); the weight only when it is not 1 (a study
-        started before weights existed keeps its search key)."""
+        """Plain data (for a worker task and the report); the weight only when it is not 1."""
         return {"label": self.label, "lap": self.lap, "duration_s": self.duration_s,
                 **({} if self.weight == 1.0 else {"weight": self.weight})}
 
@@ -102,7 +104,8 @@ class TuneSpec:
         """What a study in DIR must have been started with to be continued: the start
         configuration, platform, parameter box and laps (budget, batch and seed may change)."""
         doc = {"cueing": self.cueing, "platform": self.platform, "parameters": [list(p) for p in self.parameters],
-               "training": [x.to_dict() for x in self.training], "validation": [x.to_dict() for x in self.validation]}
+               "training": [x.to_dict() for x in self.training], "validation": [x.to_dict() for x in self.validation],
+               "score": SCORE}
         if self.false_cue_budget != FALSE_CUE_BUDGET:
             doc["false_cue_budget"] = self.false_cue_budget
         if self.against != "rest":
@@ -193,8 +196,8 @@ def _parameters(r: _TuneReader, doc: dict, platform: str) -> tuple:
 
 
 def _laps(r: _TuneReader, doc: dict, key: str) -> list[LapSpec]:
-    """A list of laps: 'synthetic', 'dr2', 'default', 'manoeuvre:NAME', a file, or {lap, duration, name,
-    weight}."""
+    """A list of laps: 'synthetic', 'dr2', 'dr2-default', 'default', 'manoeuvre:NAME', a file, or {lap,
+    duration, name, weight}."""
     if key not in doc:
         raise r.error(key, f"missing: the {key} laps (synthetic, dr2, manoeuvre:NAME, files)")
     out, labels = [], {}

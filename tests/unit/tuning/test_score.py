@@ -59,7 +59,13 @@ def test_the_lag_is_where_the_cross_correlation_peaks():
     x = np.convolve(rng.normal(size=4000), np.ones(25) / 25, mode="same")
     for k in (0, 9, -30, 70):
         assert best_lag(x, np.roll(x, k)) == pytest.approx(k * DT_S)        # +: the simulator behind
-    assert np.isnan(best_lag(x, 0.0 * x))
+    assert np.isnan(best_lag(x, 0.0 * x)) and np.isnan(best_lag(x, 0.0 * x + 3.644))     # constant: no lag
+    t = np.arange(4000)
+    pulse = np.exp(-0.5 * ((t - 1000) / 40.0) ** 2)
+    assert np.isnan(best_lag(pulse, np.roll(pulse, 400)))  # 4 s behind: beyond the +-2 s search, no peak in it
+    assert best_lag(pulse, np.roll(pulse, 150)) == pytest.approx(1.5)
+    short = x[:150]                                         # a short lap: overlaps of at least 3/4 of it
+    assert best_lag(short, short + 0.01 * rng.normal(size=150)) == 0.0
 
 
 def test_the_false_cue_share_is_judged_against_its_budget(braking):
@@ -86,7 +92,7 @@ def test_hil_tune_hil_fidelity_and_the_mpc_comparison_score_a_run_alike(braking)
     comparison's (hil.acceptance.cueing_case.evaluate) to 1e-9."""
     from hil.acceptance.fidelity import evaluate as fidelity_evaluate
     s, veh = braking
-    cfg = load_config("3dof")          # the tuned 3-DOF sets fx aside: it scores as rest on the braking step
+    cfg = load_config("3dof")          # the shipped one: the tuned 3-DOF sets fx aside, as rest on the braking step
     tuned = evaluate_config(cfg, "3dof", [{"label": "b", "lap": "manoeuvre:braking", "duration_s": None}])
     case = evaluate(s, CueingMode(cfg.name, cfg), "3dof", "tuned", veh)
     fid = fidelity_evaluate(s, ("3dof",), {"3dof": CueingMode(cfg.name, cfg)})["platforms"]["3dof"]["headline"]

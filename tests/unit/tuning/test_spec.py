@@ -35,7 +35,7 @@ def test_the_baseline_files_tune_the_shipped_baselines_box_weights_and_budget(pl
     assert [(x.label, x.weight) for x in spec.training] == [("dr2", 4.0)] + [
         (f"manoeuvre:{m}", 1.0) for m in ("braking", "lane-change", "slalom", "bumps")]
     assert [x.label for x in spec.validation] == ["dr2-default"] and spec.false_cue_budget == FALSE_CUE_BUDGET
-    assert spec.cueing == str(hil_fixtures.path("cueing", f"{platform}-tuned.yaml"))
+    assert spec.cueing == str(hil_fixtures.path("tuning", f"earlier-{platform}-baseline.yaml"))
     start = start_params(spec)          # the shipped baseline lies inside the box: trial 0 is it, unclipped
     from hil.tuning.washout_params import params_of
     assert start == params_of(spec.start_config, [n for n, _, _ in spec.parameters])
