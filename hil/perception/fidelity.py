@@ -16,6 +16,8 @@ lap's time on those channels, at most FALSE_CUE_BUDGET.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from hil.perception.vestibular import CANAL_THRESHOLD_RADPS, OTO_THRESHOLD_MPS2, Vestibular
@@ -41,13 +43,18 @@ def sense(f_mps2: np.ndarray, omega_radps: np.ndarray) -> np.ndarray:
     return np.column_stack([vest.sense_force(f_mps2), vest.sense_rotation(omega_radps)])
 
 
+def rmse(veh: np.ndarray, sim: np.ndarray) -> float:
+    """The RMS of veh - sim."""
+    return float(np.sqrt(np.mean((veh - sim) ** 2)))
+
+
 def scores(veh: np.ndarray, sim: np.ndarray, veh_raw: np.ndarray) -> dict:
     """RMSE, correlation and false cues (sim sensed nonzero, sign opposite to the vehicle's) of one channel."""
-    rmse = float(np.sqrt(np.mean((veh - sim) ** 2)))
+    rmse_ = rmse(veh, sim)
     corr = float(np.corrcoef(veh, sim)[0, 1]) if np.std(veh) > 0 and np.std(sim) > 0 else 0.0
     false = (sim != 0.0) & (np.sign(sim) == -np.sign(veh_raw)) & (veh_raw != 0.0)
     episodes = int(np.count_nonzero(np.diff(false.astype(int)) == 1) + int(false[0])) if len(false) else 0
-    return {"rmse": rmse, "corr": corr, "lag_s": best_lag(veh, sim), "false_cues": episodes,
+    return {"rmse": rmse_, "corr": corr, "lag_s": best_lag(veh, sim), "false_cues": episodes,
             "false_cue_s": float(false.sum() * DT_S), "sensed_s": float(np.count_nonzero(sim) * DT_S)}
 
 
@@ -89,9 +96,22 @@ def removed_share(w: float, w_rest: float, w_bound: float) -> float:
     return float((w_rest ** 2 - w ** 2) / room) if room > 1e-12 * max(w_rest ** 2, 1.0) else float("nan")
 
 
+@lru_cache(maxsize=8)
 def resting_sensed(n: int) -> np.ndarray:
-    """Sensed motion (n, 6) of a platform that does not move: gravity alone on z (Tables 4-1, 4-2)."""
-    return sense(np.tile([0.0, 0.0, G_MPS2], (n, 1)), np.zeros((n, 3)))
+    """Sensed motion (n, 6) of a platform that does not move: gravity alone on z (Tables 4-1, 4-2);
+    the same for every lap of n samples, so kept (read-only) for the tuner's trials."""
+    out = sense(np.tile([0.0, 0.0, G_MPS2], (n, 1)), np.zeros((n, 3)))
+    out.setflags(write=False)
+    return out
+
+
+def against(h: dict, w_bound: float | None) -> dict:
+    """``headline``'s ``h`` read against ``w_bound`` (None: a platform at rest): W_bound, eta, what it
+    is against and the score, the rest of ``h`` as it is (W, the channels, the false cues)."""
+    eta = removed_share(h["w"], h["w_rest"], 0.0 if w_bound is None else w_bound)
+    return {**h, "w_bound": w_bound, "eta": eta, "score": 1.0 - eta,
+            "eta_against": "rest" if w_bound is None else "bound" if np.isfinite(w_bound) else
+            "bound (not converged: NaN)"}
 
 
 def headline(veh: np.ndarray, sim: np.ndarray, platform: str, w_bound: float | None = None,
@@ -103,15 +123,15 @@ def headline(veh: np.ndarray, sim: np.ndarray, platform: str, w_bound: float | N
     whether the share is within ``budget``."""
     ch = channel_scores(veh, sim)
     channels = METRIC_CHANNELS[platform]
-    w, w_rest = weighted_rmse(ch, channels), weighted_rmse(channel_scores(veh, resting_sensed(len(veh))), channels)
-    eta = removed_share(w, w_rest, 0.0 if w_bound is None else w_bound)
+    rest = resting_sensed(len(veh))
+    index = {c: i for i, c in enumerate(ALL_CHANNELS)}
+    w_rest = weighted_rmse({c: {"rmse": rmse(veh[:, index[c]], rest[:, index[c]])} for c in channels}, channels)
     lap_s = len(veh) * DT_S * len(channels)
     share = sum(ch[c]["false_cue_s"] for c in channels) / lap_s if lap_s > 0 else 0.0
-    return {"channels": ch, "w": w, "w6": weighted_rmse(ch, ALL_CHANNELS), "w_rest": w_rest, "w_bound": w_bound,
-            "eta": eta, "eta_against": "rest" if w_bound is None else "bound" if np.isfinite(w_bound) else
-            "bound (not converged: NaN)", "score": 1.0 - eta,
-            "false_cues": int(sum(ch[c]["false_cues"] for c in channels)), "false_cue_share": float(share),
-            "false_cue_budget": budget, "false_cues_within_budget": bool(share <= budget)}
+    return against({"channels": ch, "w": weighted_rmse(ch, channels), "w6": weighted_rmse(ch, ALL_CHANNELS),
+                    "w_rest": w_rest, "false_cues": int(sum(ch[c]["false_cues"] for c in channels)),
+                    "false_cue_share": float(share), "false_cue_budget": budget,
+                    "false_cues_within_budget": bool(share <= budget)}, w_bound)
 
 
 def channel_scores(veh: np.ndarray, sim: np.ndarray) -> dict:
