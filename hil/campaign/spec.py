@@ -283,7 +283,7 @@ def _controllers(r: _Reader, doc: dict) -> list:
 
 
 def _laps(r: _Reader, doc: dict, kind: str) -> list:
-    from hil.telemetry.lap_names import named_lap, resolve_lap
+    from hil.telemetry.lap_names import named_here
     if "laps" not in doc:
         raise r.error("laps", f"missing: a {kind} campaign names its laps ({', '.join(LAP_NAMES)} or files)")
     default_d = None
@@ -301,10 +301,9 @@ def _laps(r: _Reader, doc: dict, kind: str) -> list:
         lap = r.string(f"{key}.lap" if isinstance(item, dict) else key, entry.get("lap"))
         if lap.startswith("udp"):
             raise r.error(key, "a live UDP source cannot be a campaign lap: record it to a file first")
-        if lap == "default":                      # what it names here and now: dr2 when there, else synthetic
-            lap = "dr2" if str(resolve_lap("default")) != "synthetic" else "synthetic"
-        if lap in NAMED_LAPS and not named_lap(lap).exists():
-            raise r.error(key, f"{lap!r}: the shared telemetry is not at {named_lap(lap)} (set HIL_TELEMETRY_DIR)")
+        lap, missing = named_here(lap)
+        if missing:
+            raise r.error(key, missing)
         run_as = lap if lap in LAP_NAMES else str(r.file(key, lap))
         d = default_d
         if entry.get("duration") is not None:

@@ -67,6 +67,17 @@ def resolve_lap(lap: str | Path, env: dict | None = None) -> str | Path:
     return named_lap(text, env) or lap
 
 
+def named_here(lap: str) -> tuple[str, str | None]:
+    """A lap as a campaign or tuning file names it: ``default`` as what it names here and now (``dr2``
+    when its file is there, else ``synthetic``), and why it cannot be run (a short name whose shared
+    file is absent), else None."""
+    if lap == "default":
+        lap = "dr2" if str(resolve_lap("default")) != "synthetic" else "synthetic"
+    if lap in NAMED_LAPS and not named_lap(lap).exists():
+        return lap, f"{lap!r}: the shared telemetry is not at {named_lap(lap)} (set HIL_TELEMETRY_DIR)"
+    return lap, None
+
+
 def is_shared(lap: str | Path, env: dict | None = None) -> bool:
     """Whether ``lap`` is a short name or the file one names (its absence is the shared telemetry's)."""
     text = str(lap)

@@ -20,7 +20,7 @@ from hil.cueing.config import WashoutConfig, load_config
 from hil.perception.fidelity import FALSE_CUE_BUDGET
 from hil.tuning.budget import DEFAULT_TRIALS, MAX_TRIALS
 from hil.tuning.washout_params import PARAMS, TUNABLE
-from hil.telemetry.lap_names import NAMED_LAPS, named_lap, resolve_lap
+from hil.telemetry.lap_names import named_here
 from hil.telemetry.laps import load_lap
 from hil.telemetry.manoeuvres import MANOEUVRES, PREFIX
 
@@ -208,10 +208,9 @@ def _laps(r: _TuneReader, doc: dict, key: str) -> list[LapSpec]:
         if bad:
             raise r.error(f"{k}.{shown_key(bad[0])}", "unknown key (allowed: lap, duration, name, weight)")
         lap = r.string(f"{k}.lap" if isinstance(item, dict) else k, entry.get("lap"))
-        if lap == "default":
-            lap = "dr2" if str(resolve_lap("default")) != "synthetic" else "synthetic"
-        if lap in NAMED_LAPS and not named_lap(lap).exists():
-            raise r.error(k, f"{lap!r}: the shared telemetry is not at {named_lap(lap)} (set HIL_TELEMETRY_DIR)")
+        lap, missing = named_here(lap)
+        if missing:
+            raise r.error(k, missing)
         if lap.startswith(PREFIX):
             if lap[len(PREFIX):] not in MANOEUVRES:
                 raise r.error(k, f"no manoeuvre {shown(lap)} (have: {', '.join(PREFIX + m for m in MANOEUVRES)})")

@@ -237,3 +237,13 @@ def test_a_bad_ensemble_is_one_line_naming_the_campaign_key(tmp_path):
     with pytest.raises(CampaignError, match=r"ensemble.*axis.nope"):
         load_campaign(_write(tmp_path, BASE + "ensemble: e.yaml\n"))
 
+
+
+def test_a_short_lap_name_whose_shared_file_is_absent_is_one_line_in_campaign_and_tune_files(tmp_path, monkeypatch):
+    from hil.tuning.spec import TuneError, load_tune
+    monkeypatch.setenv("HIL_TELEMETRY_DIR", str(tmp_path / "none"))
+    with pytest.raises(CampaignError, match="laps\\[0\\].*'dr2-default': the shared telemetry is not at"):
+        load_campaign(_write(tmp_path, "kind: fidelity\nlaps: [dr2-default]\n", "c.yaml"))
+    (tmp_path / "t.yaml").write_text("cueing: 2dof\ntraining: [dr2]\nvalidation: [synthetic]\n")
+    with pytest.raises(TuneError, match="training\\[0\\].*'dr2': the shared telemetry is not at"):
+        load_tune(tmp_path / "t.yaml")
